@@ -1,0 +1,4 @@
+//! One file per subcommand.
+
+pub mod curves;
+pub mod materials;

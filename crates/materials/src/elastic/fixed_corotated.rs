@@ -1,0 +1,123 @@
+//! Fixed corotated elasticity (Stomakhin, Howes, Schroeder & Teran 2012, "Energetically
+//! consistent invertible elasticity", eq. 2):
+//!
+//! Ψ = μ ‖F − R‖² + λ/2 (J − 1)², P = 2μ (F − R) + λ (J − 1) J F⁻ᵀ,
+//!
+//! with R the rotation of the polar decomposition taken from the rotation-variant SVD,
+//! and J F⁻ᵀ = cof F, which stays finite for J ≤ 0: the law is invertible.
+
+use std::sync::Arc;
+
+use deform_core::material::{isotropic, lame_from_params, MaterialError, MaterialInfo, Params, ELASTIC_SPECS};
+use deform_core::math::{svd3, Mat3, Real, Vec3};
+use deform_core::Material;
+
+/// Name users type.
+pub const NAME: &str = "fixed-corotated";
+
+/// Fixed corotated law with Lamé parameters μ, λ (Pa).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedCorotated<T> {
+    /// Shear modulus μ, Pa.
+    pub mu: T,
+    /// First Lamé parameter λ, Pa.
+    pub lambda: T,
+}
+
+impl<T: Real> FixedCorotated<T> {
+    /// From Lamé parameters.
+    pub fn new(mu: f64, lambda: f64) -> Self {
+        Self {
+            mu: T::lit(mu),
+            lambda: T::lit(lambda),
+        }
+    }
+}
+
+/// Cofactor matrix cof F = J F⁻ᵀ (defined for singular F too).
+#[inline(always)]
+pub fn cofactor<T: Real>(f: &Mat3<T>) -> Mat3<T> {
+    Mat3::new(
+        f[(1, 1)] * f[(2, 2)] - f[(1, 2)] * f[(2, 1)],
+        f[(1, 2)] * f[(2, 0)] - f[(1, 0)] * f[(2, 2)],
+        f[(1, 0)] * f[(2, 1)] - f[(1, 1)] * f[(2, 0)],
+        f[(0, 2)] * f[(2, 1)] - f[(0, 1)] * f[(2, 2)],
+        f[(0, 0)] * f[(2, 2)] - f[(0, 2)] * f[(2, 0)],
+        f[(0, 1)] * f[(2, 0)] - f[(0, 0)] * f[(2, 1)],
+        f[(0, 1)] * f[(1, 2)] - f[(0, 2)] * f[(1, 1)],
+        f[(0, 2)] * f[(1, 0)] - f[(0, 0)] * f[(1, 2)],
+        f[(0, 0)] * f[(1, 1)] - f[(0, 1)] * f[(1, 0)],
+    )
+}
+
+impl<T: Real> isotropic::PrincipalEnergy<T> for FixedCorotated<T> {
+    fn psi(&self, s: &Vec3<T>) -> T {
+        let j = s.product();
+        self.mu * (s - Vec3::repeat(T::one())).norm_squared() + T::lit(0.5) * self.lambda * (j - T::one()).powi(2)
+    }
+    fn dpsi(&self, s: &Vec3<T>) -> Vec3<T> {
+        let j1 = s.product() - T::one();
+        let two_mu = T::lit(2.0) * self.mu;
+        Vec3::new(
+            two_mu * (s[0] - T::one()) + self.lambda * j1 * s[1] * s[2],
+            two_mu * (s[1] - T::one()) + self.lambda * j1 * s[0] * s[2],
+            two_mu * (s[2] - T::one()) + self.lambda * j1 * s[0] * s[1],
+        )
+    }
+    fn d2psi(&self, s: &Vec3<T>) -> Mat3<T> {
+        let j1 = s.product() - T::one();
+        let c = [s[1] * s[2], s[0] * s[2], s[0] * s[1]];
+        Mat3::from_fn(|a, b| {
+            let mut v = self.lambda * c[a] * c[b];
+            if a == b {
+                v += T::lit(2.0) * self.mu;
+            } else {
+                v += self.lambda * j1 * s[3 - a - b];
+            }
+            v
+        })
+    }
+    fn dpsi_quotient(&self, s: &Vec3<T>, _g: &Vec3<T>, _h: &Mat3<T>, i: usize, j: usize) -> T {
+        // (ψ_i − ψ_j)/(σ_i − σ_j) = 2μ − λ (J − 1) σ_k, exactly.
+        T::lit(2.0) * self.mu - self.lambda * (s.product() - T::one()) * s[3 - i - j]
+    }
+}
+
+impl<T: Real> Material<T> for FixedCorotated<T> {
+    fn energy_density(&self, f: &Mat3<T>) -> T {
+        isotropic::energy_density(self, f)
+    }
+    fn first_piola(&self, f: &Mat3<T>) -> Mat3<T> {
+        let r = svd3(f).rotation();
+        let j = f.determinant();
+        (f - r) * (T::lit(2.0) * self.mu) + cofactor(f) * (self.lambda * (j - T::one()))
+    }
+    fn first_piola_differential(&self, f: &Mat3<T>, df: &Mat3<T>) -> Mat3<T> {
+        isotropic::first_piola_differential(self, f, df)
+    }
+    fn p_wave_modulus(&self) -> T {
+        self.lambda + T::lit(2.0) * self.mu
+    }
+    fn invertible(&self) -> bool {
+        true
+    }
+}
+
+/// Description for the registry.
+pub fn info() -> MaterialInfo {
+    MaterialInfo {
+        name: NAME.into(),
+        summary: "fixed corotated elasticity, invertible (the MPM workhorse)".into(),
+        energy: "μ ‖F − R‖² + λ/2 (J − 1)²".into(),
+        source: "Stomakhin et al. 2012, Energetically consistent invertible elasticity, eq. 2".into(),
+        params: ELASTIC_SPECS.to_vec(),
+        origin: "built-in".into(),
+    }
+}
+
+/// Registry constructor.
+pub fn create<T: Real>(mut p: Params) -> Result<Arc<dyn Material<T>>, MaterialError> {
+    let (mu, lambda) = lame_from_params(NAME, &mut p)?;
+    p.finish(NAME, &["youngs_modulus", "poisson_ratio", "mu", "lambda"])?;
+    Ok(Arc::new(FixedCorotated::<T>::new(mu, lambda)))
+}

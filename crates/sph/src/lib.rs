@@ -1,0 +1,1 @@
+//! # deform-sph: total-Lagrangian meshless SPH for solids. Work in progress.
