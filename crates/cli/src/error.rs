@@ -1,4 +1,3 @@
-
 /// An error of the command line: bad input (exit 2) or a failed run (exit 1).
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {

@@ -8,8 +8,8 @@
 //! Data flows one way: scene → registry → solver → output. Nothing here knows a
 //! particular solver or a particular constitutive law.
 
-pub mod math;
 pub mod material;
+pub mod math;
 pub mod solver;
 
 pub use material::{Material, PlasticState};

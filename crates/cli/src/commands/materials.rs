@@ -22,8 +22,18 @@ pub fn run(args: MaterialsArgs) -> Result<(), CliError> {
         println!("  Ψ = {}", info.energy);
         println!("  source: {}", info.source);
         for p in &info.params {
-            let default = p.default.map(|d| format!(", default {d}")).unwrap_or_default();
-            println!("    {:<16} [{}] {} ({}{})", p.name, p.unit, p.doc, p.range_text(), default);
+            let default = p
+                .default
+                .map(|d| format!(", default {d}"))
+                .unwrap_or_default();
+            println!(
+                "    {:<16} [{}] {} ({}{})",
+                p.name,
+                p.unit,
+                p.doc,
+                p.range_text(),
+                default
+            );
         }
         println!();
     }

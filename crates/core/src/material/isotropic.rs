@@ -52,13 +52,20 @@ pub fn first_piola<T: Real, E: PrincipalEnergy<T> + ?Sized>(law: &E, f: &Mat3<T>
 }
 
 /// P from a precomputed SVD.
-pub fn first_piola_from_svd<T: Real, E: PrincipalEnergy<T> + ?Sized>(law: &E, d: &Svd3<T>) -> Mat3<T> {
+pub fn first_piola_from_svd<T: Real, E: PrincipalEnergy<T> + ?Sized>(
+    law: &E,
+    d: &Svd3<T>,
+) -> Mat3<T> {
     let g = law.dpsi(&d.sigma);
     d.u * Mat3::from_diagonal(&g) * d.v.transpose()
 }
 
 /// dP(F)[dF] of a principal-stretch law.
-pub fn first_piola_differential<T: Real, E: PrincipalEnergy<T> + ?Sized>(law: &E, f: &Mat3<T>, df: &Mat3<T>) -> Mat3<T> {
+pub fn first_piola_differential<T: Real, E: PrincipalEnergy<T> + ?Sized>(
+    law: &E,
+    f: &Mat3<T>,
+    df: &Mat3<T>,
+) -> Mat3<T> {
     let d = svd3(f);
     let s = d.sigma;
     let g = law.dpsi(&s);
@@ -133,39 +140,63 @@ mod tests {
     fn rand_f(seed: &mut u64) -> Mat3<f64> {
         Mat3::identity()
             + Mat3::from_fn(|_, _| {
-                *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                *seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 ((*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1.2
             })
     }
 
     #[test]
     fn helper_matches_closed_form_and_finite_differences() {
-        let law = Corot { mu: 3.0, lambda: 5.0 };
+        let law = Corot {
+            mu: 3.0,
+            lambda: 5.0,
+        };
         let mut seed = 3;
         for _ in 0..300 {
             let f = rand_f(&mut seed);
             let p = first_piola(&law, &f);
             let r = svd3(&f).rotation();
             let j = f.determinant();
-            let closed = 2.0 * law.mu * (f - r) + law.lambda * (j - 1.0) * j * f.try_inverse().unwrap().transpose();
-            assert!((p - closed).norm() < 1e-10 * closed.norm().max(1.0), "P at {f}");
+            let closed = 2.0 * law.mu * (f - r)
+                + law.lambda * (j - 1.0) * j * f.try_inverse().unwrap().transpose();
+            assert!(
+                (p - closed).norm() < 1e-10 * closed.norm().max(1.0),
+                "P at {f}"
+            );
             let df = rand_f(&mut seed) - Mat3::identity();
             let h = 1e-6;
-            let fd = (first_piola(&law, &(f + df * h)) - first_piola(&law, &(f - df * h))) / (2.0 * h);
+            let fd =
+                (first_piola(&law, &(f + df * h)) - first_piola(&law, &(f - df * h))) / (2.0 * h);
             let dp = first_piola_differential(&law, &f, &df);
-            assert!((dp - fd).norm() < 1e-6 * fd.norm().max(1.0), "dP at {f}: {dp} vs {fd}");
+            assert!(
+                (dp - fd).norm() < 1e-6 * fd.norm().max(1.0),
+                "dP at {f}: {dp} vs {fd}"
+            );
         }
     }
 
     #[test]
     fn differential_at_repeated_stretches() {
-        let law = Corot { mu: 3.0, lambda: 5.0 };
-        for f in [Mat3::identity(), Mat3::identity() * 1.3, Mat3::from_diagonal(&Vec3::new(1.2, 1.2, 0.7))] {
+        let law = Corot {
+            mu: 3.0,
+            lambda: 5.0,
+        };
+        for f in [
+            Mat3::identity(),
+            Mat3::identity() * 1.3,
+            Mat3::from_diagonal(&Vec3::new(1.2, 1.2, 0.7)),
+        ] {
             let df = Mat3::new(0.3, -0.2, 0.1, 0.5, 0.2, -0.4, 0.1, 0.7, -0.3);
             let h = 1e-6;
-            let fd = (first_piola(&law, &(f + df * h)) - first_piola(&law, &(f - df * h))) / (2.0 * h);
+            let fd =
+                (first_piola(&law, &(f + df * h)) - first_piola(&law, &(f - df * h))) / (2.0 * h);
             let dp = first_piola_differential(&law, &f, &df);
-            assert!((dp - fd).norm() < 1e-6 * fd.norm().max(1.0), "dP at {f}: {dp} vs {fd}");
+            assert!(
+                (dp - fd).norm() < 1e-6 * fd.norm().max(1.0),
+                "dP at {f}: {dp} vs {fd}"
+            );
         }
     }
 }

@@ -22,8 +22,13 @@ mod params;
 mod registry;
 
 pub use error::MaterialError;
-pub use params::{lame_from_params, ParamSpec, ParamValue, Params, ELASTIC_SPECS, LAMBDA, MU, POISSON_RATIO, YOUNGS_MODULUS};
-pub use registry::{Constructor, FactoryScalar, FnFactory, MaterialFactory, MaterialInfo, MaterialRegistry};
+pub use params::{
+    lame_from_params, ParamSpec, ParamValue, Params, ELASTIC_SPECS, LAMBDA, MU, POISSON_RATIO,
+    YOUNGS_MODULUS,
+};
+pub use registry::{
+    Constructor, FactoryScalar, FnFactory, MaterialFactory, MaterialInfo, MaterialRegistry,
+};
 
 use crate::math::{Mat3, Mat9, Real};
 

@@ -113,10 +113,12 @@ impl Params {
     pub fn take_spec(&mut self, model: &str, spec: &ParamSpec) -> Result<f64, MaterialError> {
         let value = match self.take_number(spec.name)? {
             Some(x) => x,
-            None => spec.default.ok_or_else(|| MaterialError::MissingParameter {
-                model: model.into(),
-                what: format!("`{}`", spec.name),
-            })?,
+            None => spec
+                .default
+                .ok_or_else(|| MaterialError::MissingParameter {
+                    model: model.into(),
+                    what: format!("`{}`", spec.name),
+                })?,
         };
         spec.check(value)?;
         Ok(value)
@@ -200,20 +202,74 @@ impl ParamSpec {
 
     /// Same spec with a default value.
     pub const fn with_default(self, default: f64) -> Self {
-        let ParamSpec { name, unit, default: _old, min, min_inclusive, max, max_inclusive, doc } = self;
-        ParamSpec { name, unit, default: Some(default), min, min_inclusive, max, max_inclusive, doc }
+        let ParamSpec {
+            name,
+            unit,
+            default: _old,
+            min,
+            min_inclusive,
+            max,
+            max_inclusive,
+            doc,
+        } = self;
+        ParamSpec {
+            name,
+            unit,
+            default: Some(default),
+            min,
+            min_inclusive,
+            max,
+            max_inclusive,
+            doc,
+        }
     }
 
     /// Same spec with lower bound `min` (inclusive or not).
     pub const fn with_min(self, min: f64, min_inclusive: bool) -> Self {
-        let ParamSpec { name, unit, default, min: _old, min_inclusive: _oldi, max, max_inclusive, doc } = self;
-        ParamSpec { name, unit, default, min, min_inclusive, max, max_inclusive, doc }
+        let ParamSpec {
+            name,
+            unit,
+            default,
+            min: _old,
+            min_inclusive: _oldi,
+            max,
+            max_inclusive,
+            doc,
+        } = self;
+        ParamSpec {
+            name,
+            unit,
+            default,
+            min,
+            min_inclusive,
+            max,
+            max_inclusive,
+            doc,
+        }
     }
 
     /// Same spec with upper bound `max` (inclusive or not).
     pub const fn with_max(self, max: f64, max_inclusive: bool) -> Self {
-        let ParamSpec { name, unit, default, min, min_inclusive, max: _old, max_inclusive: _oldi, doc } = self;
-        ParamSpec { name, unit, default, min, min_inclusive, max, max_inclusive, doc }
+        let ParamSpec {
+            name,
+            unit,
+            default,
+            min,
+            min_inclusive,
+            max: _old,
+            max_inclusive: _oldi,
+            doc,
+        } = self;
+        ParamSpec {
+            name,
+            unit,
+            default,
+            min,
+            min_inclusive,
+            max,
+            max_inclusive,
+            doc,
+        }
     }
 
     /// Same spec with an open range `min < x < max`.
@@ -224,12 +280,20 @@ impl ParamSpec {
     /// Human-readable allowed range, e.g. `0 < mu`.
     pub fn range_text(&self) -> String {
         let lo = if self.min.is_finite() {
-            format!("{} {} ", self.min, if self.min_inclusive { "<=" } else { "<" })
+            format!(
+                "{} {} ",
+                self.min,
+                if self.min_inclusive { "<=" } else { "<" }
+            )
         } else {
             String::new()
         };
         let hi = if self.max.is_finite() {
-            format!(" {} {}", if self.max_inclusive { "<=" } else { "<" }, self.max)
+            format!(
+                " {} {}",
+                if self.max_inclusive { "<=" } else { "<" },
+                self.max
+            )
         } else {
             String::new()
         };
@@ -261,14 +325,16 @@ impl ParamSpec {
 }
 
 /// Young's modulus E, Pa.
-pub const YOUNGS_MODULUS: ParamSpec = ParamSpec::positive("youngs_modulus", "Pa", "Young's modulus E");
+pub const YOUNGS_MODULUS: ParamSpec =
+    ParamSpec::positive("youngs_modulus", "Pa", "Young's modulus E");
 /// Poisson's ratio ν.
-pub const POISSON_RATIO: ParamSpec = ParamSpec::positive("poisson_ratio", "1", "Poisson's ratio ν").with_range(-1.0, 0.5);
+pub const POISSON_RATIO: ParamSpec =
+    ParamSpec::positive("poisson_ratio", "1", "Poisson's ratio ν").with_range(-1.0, 0.5);
 /// Lamé's shear modulus μ, Pa.
 pub const MU: ParamSpec = ParamSpec::positive("mu", "Pa", "shear modulus μ (Lamé)");
 /// Lamé's first parameter λ, Pa (bulk modulus λ + 2μ/3 must stay positive).
-pub const LAMBDA: ParamSpec =
-    ParamSpec::positive("lambda", "Pa", "first Lamé parameter λ").with_min(f64::NEG_INFINITY, false);
+pub const LAMBDA: ParamSpec = ParamSpec::positive("lambda", "Pa", "first Lamé parameter λ")
+    .with_min(f64::NEG_INFINITY, false);
 
 /// Reads isotropic elastic constants as (μ, λ) from either `youngs_modulus` and
 /// `poisson_ratio` (μ = E / (2(1+ν)), λ = Eν / ((1+ν)(1−2ν))) or `mu` and `lambda`.
@@ -286,7 +352,10 @@ pub fn lame_from_params(model: &str, p: &mut Params) -> Result<(f64, f64), Mater
     if has_e {
         let e = p.take_spec(model, &YOUNGS_MODULUS)?;
         let nu = p.take_spec(model, &POISSON_RATIO)?;
-        Ok((e / (2.0 * (1.0 + nu)), e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))))
+        Ok((
+            e / (2.0 * (1.0 + nu)),
+            e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+        ))
     } else if has_lame {
         let mu = p.take_spec(model, &MU)?;
         let lambda = p.take_spec(model, &LAMBDA)?;
@@ -315,7 +384,9 @@ mod tests {
 
     #[test]
     fn lame_from_e_nu_and_back() {
-        let mut p = Params::new().with("youngs_modulus", 100.0).with("poisson_ratio", 0.25);
+        let mut p = Params::new()
+            .with("youngs_modulus", 100.0)
+            .with("poisson_ratio", 0.25);
         let (mu, lambda) = lame_from_params("m", &mut p).unwrap();
         assert!((mu - 40.0).abs() < 1e-12);
         assert!((lambda - 40.0).abs() < 1e-12);
@@ -324,16 +395,24 @@ mod tests {
 
     #[test]
     fn bad_poisson_ratio_names_parameter_value_and_range() {
-        let mut p = Params::new().with("youngs_modulus", 100.0).with("poisson_ratio", 0.7);
+        let mut p = Params::new()
+            .with("youngs_modulus", 100.0)
+            .with("poisson_ratio", 0.7);
         let err = lame_from_params("m", &mut p).unwrap_err();
         let msg = err.to_string();
-        assert!(msg.contains("poisson_ratio") && msg.contains("0.7") && msg.contains("0.5"), "{msg}");
+        assert!(
+            msg.contains("poisson_ratio") && msg.contains("0.7") && msg.contains("0.5"),
+            "{msg}"
+        );
     }
 
     #[test]
     fn mixing_pairs_and_leftovers_are_errors() {
         let mut p = Params::new().with("youngs_modulus", 1.0).with("mu", 1.0);
-        assert!(matches!(lame_from_params("m", &mut p), Err(MaterialError::Conflict { .. })));
+        assert!(matches!(
+            lame_from_params("m", &mut p),
+            Err(MaterialError::Conflict { .. })
+        ));
         let p = Params::new().with("mu_typo", 1.0);
         let err = p.finish("m", &["mu", "lambda"]).unwrap_err();
         assert!(err.to_string().contains("mu_typo"));
@@ -341,7 +420,10 @@ mod tests {
 
     #[test]
     fn parse_assignment_numbers_and_text() {
-        assert_eq!(Params::parse_assignment("mu=100").unwrap(), ("mu".into(), ParamValue::Number(100.0)));
+        assert_eq!(
+            Params::parse_assignment("mu=100").unwrap(),
+            ("mu".into(), ParamValue::Number(100.0))
+        );
         assert_eq!(
             Params::parse_assignment("plasticity=von-mises").unwrap().1,
             ParamValue::Text("von-mises".into())

@@ -72,17 +72,26 @@ impl MaterialFactory for FnFactory {
 /// [`MaterialRegistry::create`].
 pub trait FactoryScalar: Real {
     /// Calls the factory's constructor for this precision.
-    fn create(factory: &dyn MaterialFactory, params: Params) -> Result<Arc<dyn Material<Self>>, MaterialError>;
+    fn create(
+        factory: &dyn MaterialFactory,
+        params: Params,
+    ) -> Result<Arc<dyn Material<Self>>, MaterialError>;
 }
 
 impl FactoryScalar for f64 {
-    fn create(factory: &dyn MaterialFactory, params: Params) -> Result<Arc<dyn Material<f64>>, MaterialError> {
+    fn create(
+        factory: &dyn MaterialFactory,
+        params: Params,
+    ) -> Result<Arc<dyn Material<f64>>, MaterialError> {
         factory.create_f64(params)
     }
 }
 
 impl FactoryScalar for f32 {
-    fn create(factory: &dyn MaterialFactory, params: Params) -> Result<Arc<dyn Material<f32>>, MaterialError> {
+    fn create(
+        factory: &dyn MaterialFactory,
+        params: Params,
+    ) -> Result<Arc<dyn Material<f32>>, MaterialError> {
         factory.create_f32(params)
     }
 }
@@ -106,7 +115,10 @@ impl MaterialRegistry {
         if let Some(existing) = self.factories.get(&name) {
             return Err(MaterialError::Conflict {
                 model: name,
-                why: format!("a model of this name is already registered ({})", existing.info().origin),
+                why: format!(
+                    "a model of this name is already registered ({})",
+                    existing.info().origin
+                ),
             });
         }
         self.factories.insert(name, factory);
@@ -115,10 +127,12 @@ impl MaterialRegistry {
 
     /// The factory of a model.
     pub fn get(&self, name: &str) -> Result<&Arc<dyn MaterialFactory>, MaterialError> {
-        self.factories.get(name).ok_or_else(|| MaterialError::UnknownModel {
-            name: name.into(),
-            known: self.names().collect::<Vec<_>>().join(", "),
-        })
+        self.factories
+            .get(name)
+            .ok_or_else(|| MaterialError::UnknownModel {
+                name: name.into(),
+                known: self.names().collect::<Vec<_>>().join(", "),
+            })
     }
 
     /// Registered names, sorted.
@@ -132,7 +146,11 @@ impl MaterialRegistry {
     }
 
     /// Creates a law of model `name` in precision `T`.
-    pub fn create<T: FactoryScalar>(&self, name: &str, params: Params) -> Result<Arc<dyn Material<T>>, MaterialError> {
+    pub fn create<T: FactoryScalar>(
+        &self,
+        name: &str,
+        params: Params,
+    ) -> Result<Arc<dyn Material<T>>, MaterialError> {
         T::create(self.get(name)?.as_ref(), params)
     }
 }

@@ -18,7 +18,14 @@ pub type Mat9<T> = nalgebra::SMatrix<T, 9, 9>;
 /// A thin alias over [`nalgebra::RealField`] with literal conversion, so generic code can
 /// write `T::lit(0.5)` instead of `nalgebra::convert(0.5)`.
 pub trait Real:
-    nalgebra::RealField + Copy + Default + Send + Sync + std::fmt::Display + std::fmt::LowerExp + 'static
+    nalgebra::RealField
+    + Copy
+    + Default
+    + Send
+    + Sync
+    + std::fmt::Display
+    + std::fmt::LowerExp
+    + 'static
 {
     /// Converts an `f64` literal or parameter to this scalar type (rounding for `f32`).
     fn lit(x: f64) -> Self;

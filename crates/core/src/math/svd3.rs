@@ -132,7 +132,9 @@ mod tests {
 
     fn rand_mat(seed: &mut u64, scale: f64) -> Mat3<f64> {
         Mat3::from_fn(|_, _| {
-            *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            *seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * scale
         })
     }

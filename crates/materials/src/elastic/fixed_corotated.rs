@@ -8,7 +8,9 @@
 
 use std::sync::Arc;
 
-use deform_core::material::{isotropic, lame_from_params, MaterialError, MaterialInfo, Params, ELASTIC_SPECS};
+use deform_core::material::{
+    isotropic, lame_from_params, MaterialError, MaterialInfo, Params, ELASTIC_SPECS,
+};
 use deform_core::math::{svd3, Mat3, Real, Vec3};
 use deform_core::Material;
 
@@ -53,7 +55,8 @@ pub fn cofactor<T: Real>(f: &Mat3<T>) -> Mat3<T> {
 impl<T: Real> isotropic::PrincipalEnergy<T> for FixedCorotated<T> {
     fn psi(&self, s: &Vec3<T>) -> T {
         let j = s.product();
-        self.mu * (s - Vec3::repeat(T::one())).norm_squared() + T::lit(0.5) * self.lambda * (j - T::one()).powi(2)
+        self.mu * (s - Vec3::repeat(T::one())).norm_squared()
+            + T::lit(0.5) * self.lambda * (j - T::one()).powi(2)
     }
     fn dpsi(&self, s: &Vec3<T>) -> Vec3<T> {
         let j1 = s.product() - T::one();
@@ -109,7 +112,8 @@ pub fn info() -> MaterialInfo {
         name: NAME.into(),
         summary: "fixed corotated elasticity, invertible (the MPM workhorse)".into(),
         energy: "μ ‖F − R‖² + λ/2 (J − 1)²".into(),
-        source: "Stomakhin et al. 2012, Energetically consistent invertible elasticity, eq. 2".into(),
+        source: "Stomakhin et al. 2012, Energetically consistent invertible elasticity, eq. 2"
+            .into(),
         params: ELASTIC_SPECS.to_vec(),
         origin: "built-in".into(),
     }
