@@ -184,14 +184,14 @@ impl ParamSpec {
     /// A strictly positive parameter with no upper bound.
     pub const fn positive(name: &'static str, unit: &'static str, doc: &'static str) -> Self {
         Self {
-            name: name,
-            unit: unit,
+            name,
+            unit,
             default: None,
             min: 0.0,
             min_inclusive: false,
             max: f64::INFINITY,
             max_inclusive: false,
-            doc: doc,
+            doc,
         }
     }
 
