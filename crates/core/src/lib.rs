@@ -10,6 +10,9 @@
 
 pub mod material;
 pub mod math;
+pub mod output;
+pub mod sampling;
+pub mod scene;
 pub mod solver;
 
 pub use material::{Material, PlasticState};
