@@ -8,6 +8,7 @@
 //! Data flows one way: scene → registry → solver → output. Nothing here knows a
 //! particular solver or a particular constitutive law.
 
+pub mod collider;
 pub mod material;
 pub mod math;
 pub mod output;

@@ -1,0 +1,136 @@
+//! The `bench-cube` scene of `shared/BENCH.md` and a timer for it, callable from
+//! `deform bench` and the criterion bench `benches/bench_cube.rs`.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use deform_core::solver::Solver;
+use deform_core::Real;
+use deform_materials::elastic::fixed_corotated::FixedCorotated;
+
+use crate::{Body, MaterialGroup, MpmError, MpmParams, MpmSolver, Volume};
+
+/// Which cube.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchVariant {
+    /// [0.4, 0.6]³: 26³ = 17,576 particles.
+    Small,
+    /// [0.3, 0.7]³: 52³ = 140,608 particles.
+    Big,
+}
+
+/// Scalar type of the run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    /// `f32`.
+    F32,
+    /// `f64`.
+    F64,
+}
+
+/// The time step of the scene, s.
+pub const BENCH_DT: f64 = 1e-4;
+
+/// Lattice coordinates along one axis of `shared/BENCH.md`: index i from
+/// ceil(lo/h − 0.5) to floor(hi/h − 0.5), coordinate (i + 0.5) h.
+pub fn lattice(lo: f64, hi: f64, h: f64) -> Vec<f64> {
+    let a = (lo / h - 0.5).ceil() as i64;
+    let b = (hi / h - 0.5).floor() as i64;
+    (a..=b).map(|i| (i as f64 + 0.5) * h).collect()
+}
+
+/// The bench-cube solver: n = 64 grid on [0, 1]³, fixed corotated E = 1e5 Pa, ν = 0.3,
+/// ρ = 1000 kg/m³, 2×2×2 particles per cell, v₀ = (0, −1, 0), gravity −9.81 ŷ,
+/// separate walls 3 nodes thick, quadratic APIC. `threads`: see [`MpmParams::threads`].
+pub fn bench_cube_solver<T: Real>(
+    variant: BenchVariant,
+    threads: Option<usize>,
+) -> Result<MpmSolver<T>, MpmError> {
+    let n = 64.0;
+    let dx = 1.0 / n;
+    let mut params = MpmParams::new([0.0; 3], [1.0; 3], dx);
+    params.threads = threads;
+    let (e, nu, rho) = (1e5, 0.3, 1000.0);
+    let mu = e / (2.0 * (1.0 + nu));
+    let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let materials = vec![MaterialGroup {
+        name: "fixed-corotated".into(),
+        law: Arc::new(FixedCorotated::<T>::new(mu, lambda)),
+        density: rho,
+    }];
+    let (lo, hi) = match variant {
+        BenchVariant::Small => (0.4, 0.6),
+        BenchVariant::Big => (0.3, 0.7),
+    };
+    let h = dx / 2.0;
+    let axis = lattice(lo, hi, h);
+    let mut positions = Vec::with_capacity(axis.len().pow(3));
+    for &x in &axis {
+        for &y in &axis {
+            for &z in &axis {
+                positions.push([x, y, z]);
+            }
+        }
+    }
+    let body = Body::new(0, positions, Volume::Uniform(h * h * h)).with_velocity([0.0, -1.0, 0.0]);
+    MpmSolver::new(params, materials, vec![body], vec![], vec![])
+}
+
+/// Result of [`bench_cube_timed`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BenchResult {
+    /// Particles.
+    pub particles: usize,
+    /// Timed steps.
+    pub steps: usize,
+    /// Wall-clock seconds of the timed steps.
+    pub seconds: f64,
+    /// seconds / (steps × particles), ns.
+    pub ns_per_particle_step: f64,
+}
+
+fn run<T: Real>(
+    variant: BenchVariant,
+    warmup: usize,
+    steps: usize,
+    threads: Option<usize>,
+) -> Result<BenchResult, String> {
+    let mut s = bench_cube_solver::<T>(variant, threads).map_err(|e| e.to_string())?;
+    for _ in 0..warmup {
+        s.step(BENCH_DT).map_err(|e| e.to_string())?;
+    }
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        s.step(BENCH_DT).map_err(|e| e.to_string())?;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    let particles = s.particle_count();
+    Ok(BenchResult {
+        particles,
+        steps,
+        seconds,
+        ns_per_particle_step: seconds * 1e9 / (steps.max(1) as f64 * particles as f64),
+    })
+}
+
+/// Times the bench cube: `warmup` steps, then `steps` timed steps (the protocol of
+/// `shared/BENCH.md` is 50 and 1000), on `threads` threads (`None`: rayon's global pool).
+pub fn bench_cube_timed(
+    variant: BenchVariant,
+    precision: Precision,
+    warmup: usize,
+    steps: usize,
+    threads: Option<usize>,
+) -> Result<BenchResult, String> {
+    match precision {
+        Precision::F32 => run::<f32>(variant, warmup, steps, threads),
+        Precision::F64 => run::<f64>(variant, warmup, steps, threads),
+    }
+}
+
+/// ns per particle-step of the bench cube with 50 warm-up steps and `steps` timed steps
+/// on rayon's global pool (NaN if the run failed, which the scene never does).
+pub fn bench_cube(variant: BenchVariant, precision: Precision, steps: usize) -> f64 {
+    bench_cube_timed(variant, precision, 50, steps, None)
+        .map_or(f64::NAN, |r| r.ns_per_particle_step)
+}

@@ -1,0 +1,185 @@
+//! Grid → particle: velocity, affine velocity C = B D⁻¹ (B = Σ w v_i dᵀ), the
+//! deformation gradient update F ← (I + dt C) F and the advection x ← x + dt v
+//! (symplectic Euler). PIC/FLIP blends v ← (1 − r) v_PIC + r (v + Σ w Δv_i) and moves
+//! with v_PIC. Each particle block gathers its 8³-node neighbourhood once; blocks run
+//! in parallel and write disjoint particles (see `parallel.rs`).
+//!
+//! The pass also checks the new state: a non-finite value, det F ≤ 0 for a law that is
+//! not invertible, or a position outside the domain flags the particle; the lowest
+//! flagged slot is returned (deterministic), and the step reports it.
+
+use deform_core::{Mat3, Real, Vec3};
+use rayon::prelude::*;
+
+use crate::grid::{local_index, Grid, Node, BLOCK, BLOCK_NODES, LOCAL_NODES};
+use crate::kernel::{stencil, Stencil};
+use crate::p2g::Ctx;
+use crate::parallel::DisjointSlice;
+use crate::particles::Particles;
+
+/// Outcome of the pass.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct G2pResult<T> {
+    /// Largest particle speed, m/s.
+    pub vmax: T,
+    /// Lowest particle slot with a bad state.
+    pub bad: Option<usize>,
+}
+
+/// What G2P needs besides the grid and particles.
+pub(crate) struct G2pSetup<'a, T> {
+    pub ctx: Ctx<T>,
+    /// FLIP ratio (only with `AUX > 0`).
+    pub flip_ratio: T,
+    /// Per material: may det F ≤ 0 pass?
+    pub invertible: &'a [bool],
+    pub lo: Vec3<T>,
+    pub hi: Vec3<T>,
+}
+
+/// Gathers grid velocities to all particles. `AUX > 0` selects PIC/FLIP.
+pub(crate) fn g2p<T: Real, K: Stencil, const AUX: usize>(
+    grid: &Grid<T>,
+    parts: &mut Particles<T>,
+    s: &G2pSetup<'_, T>,
+) -> G2pResult<T> {
+    let n_pb = grid.particle_blocks;
+    let material = &parts.material;
+    let xs = DisjointSlice::new(&mut parts.x);
+    let vs = DisjointSlice::new(&mut parts.v);
+    let cs = DisjointSlice::new(&mut parts.c);
+    let fs = DisjointSlice::new(&mut parts.f);
+    let none = G2pResult {
+        vmax: T::zero(),
+        bad: None,
+    };
+    (0..n_pb)
+        .into_par_iter()
+        .map(|b| {
+            let mut local = [[T::zero(); 4]; LOCAL_NODES];
+            let mut local_aux = [[T::zero(); 4]; AUX];
+            gather(&grid.nodes, &grid.neighbors[b], &mut local);
+            if AUX > 0 {
+                gather(&grid.aux, &grid.neighbors[b], &mut local_aux);
+            }
+            let origin_node = grid.coords[b].map(|c| c * BLOCK);
+            let mut out = none;
+            for &p in &grid.order[grid.start[b] as usize..grid.start[b + 1] as usize] {
+                let p = p as usize;
+                // SAFETY: particle p belongs to block b only (`order` is a permutation).
+                let (x, v, c, f) =
+                    unsafe { (xs.get_mut(p), vs.get_mut(p), cs.get_mut(p), fs.get_mut(p)) };
+                let ok = update_one::<T, K, AUX>(
+                    x,
+                    v,
+                    c,
+                    f,
+                    s,
+                    origin_node,
+                    &local,
+                    &local_aux,
+                    s.invertible[material[p] as usize],
+                );
+                let sp = v.norm();
+                if sp > out.vmax {
+                    out.vmax = sp;
+                }
+                if !ok && out.bad.is_none_or(|q| p < q) {
+                    out.bad = Some(p);
+                }
+            }
+            out
+        })
+        .reduce(
+            || none,
+            |a, b| G2pResult {
+                vmax: if b.vmax > a.vmax { b.vmax } else { a.vmax },
+                bad: match (a.bad, b.bad) {
+                    (Some(x), Some(y)) => Some(x.min(y)),
+                    (x, None) => x,
+                    (None, y) => y,
+                },
+            },
+        )
+}
+
+#[inline]
+fn gather<T: Real, const N: usize>(nodes: &[Node<T>], nb: &[u32; 8], local: &mut [Node<T>; N]) {
+    for (o, &id) in nb.iter().enumerate() {
+        let (oi, oj, ok) = ((o >> 2) * 4, ((o >> 1) & 1) * 4, (o & 1) * 4);
+        let g = &nodes[id as usize * BLOCK_NODES..(id as usize + 1) * BLOCK_NODES];
+        for a in 0..4 {
+            for b in 0..4 {
+                for c in 0..4 {
+                    if let Some(l) = local.get_mut(local_index(oi + a, oj + b, ok + c)) {
+                        *l = g[(a * 16 + b * 4 + c) & (BLOCK_NODES - 1)];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Updates one particle; returns false when its new state is bad.
+#[inline(always)]
+fn update_one<T: Real, K: Stencil, const AUX: usize>(
+    x: &mut Vec3<T>,
+    v: &mut Vec3<T>,
+    c: &mut Mat3<T>,
+    f: &mut Mat3<T>,
+    s: &G2pSetup<'_, T>,
+    origin_node: [i32; 3],
+    local: &[Node<T>; LOCAL_NODES],
+    local_aux: &[Node<T>; AUX],
+    invertible: bool,
+) -> bool {
+    let ctx = &s.ctx;
+    let st = stencil::<T, K>(x, &ctx.origin, ctx.inv_dx);
+    let lb: [usize; 3] = std::array::from_fn(|d| (st.base[d] - origin_node[d]) as usize);
+    let off: [[T; 4]; 3] =
+        std::array::from_fn(|d| std::array::from_fn(|i| (T::lit(i as f64) - st.frac[d]) * ctx.dx));
+    let mut vp = Vec3::<T>::zeros();
+    let mut dvp = Vec3::<T>::zeros();
+    let mut b = Mat3::<T>::zeros();
+    for i in 0..K::N {
+        let wi = st.w[0][i];
+        for j in 0..K::N {
+            let wij = wi * st.w[1][j];
+            for k in 0..K::N {
+                let wt = wij * st.w[2][k];
+                let li = local_index(lb[0] + i, lb[1] + j, lb[2] + k);
+                let n = &local[li];
+                let wv = Vec3::new(n[1], n[2], n[3]) * wt;
+                vp += wv;
+                let mut col0 = b.column_mut(0);
+                col0 += wv * off[0][i];
+                let mut col1 = b.column_mut(1);
+                col1 += wv * off[1][j];
+                let mut col2 = b.column_mut(2);
+                col2 += wv * off[2][k];
+                if AUX > 0 {
+                    if let Some(a) = local_aux.get(li) {
+                        dvp += Vec3::new(a[1], a[2], a[3]) * wt;
+                    }
+                }
+            }
+        }
+    }
+    let cn = b * ctx.d_inv;
+    if AUX > 0 {
+        let r = s.flip_ratio;
+        *v = vp * (T::one() - r) + (*v + dvp) * r;
+    } else {
+        *v = vp;
+    }
+    *x += vp * ctx.dt;
+    *c = cn;
+    *f = (Mat3::identity() + cn * ctx.dt) * *f;
+    let finite = x
+        .iter()
+        .chain(v.iter())
+        .chain(f.iter())
+        .all(|q| q.is_finite());
+    let inside = (0..3).all(|d| x[d] >= s.lo[d] && x[d] <= s.hi[d]);
+    finite && inside && (invertible || f.determinant() > T::zero())
+}

@@ -1,0 +1,130 @@
+//! Struct-of-arrays particle storage: position, velocity, affine velocity C, elastic
+//! deformation gradient Fe, plastic state (only when some material is plastic), rest
+//! volume V⁰, mass, material id and the particle's original index (particles are
+//! physically re-ordered by grid block now and then; `id` is how they are reported).
+
+use deform_core::{Mat3, PlasticState, Real, Vec3};
+
+/// The particle columns. All have the same length except `plastic`, which is empty
+/// when no material is plastic.
+#[derive(Clone, Debug, Default)]
+pub struct Particles<T: Real> {
+    pub(crate) x: Vec<Vec3<T>>,
+    pub(crate) v: Vec<Vec3<T>>,
+    pub(crate) c: Vec<Mat3<T>>,
+    pub(crate) f: Vec<Mat3<T>>,
+    pub(crate) plastic: Vec<PlasticState<T>>,
+    pub(crate) vol0: Vec<T>,
+    pub(crate) mass: Vec<T>,
+    pub(crate) material: Vec<u32>,
+    pub(crate) id: Vec<u32>,
+    /// slot_of[id] = current index of particle `id`.
+    pub(crate) slot_of: Vec<u32>,
+    scratch: Scratch<T>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Scratch<T: Real> {
+    v3: Vec<Vec3<T>>,
+    m3: Vec<Mat3<T>>,
+    s: Vec<T>,
+    u: Vec<u32>,
+    ps: Vec<PlasticState<T>>,
+}
+
+impl<T: Real> Particles<T> {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends one particle; keeps the columns in step.
+    pub(crate) fn push(
+        &mut self,
+        x: Vec3<T>,
+        v: Vec3<T>,
+        c: Mat3<T>,
+        f: Mat3<T>,
+        vol0: T,
+        mass: T,
+        material: u32,
+    ) {
+        let id = self.x.len() as u32;
+        self.x.push(x);
+        self.v.push(v);
+        self.c.push(c);
+        self.f.push(f);
+        self.vol0.push(vol0);
+        self.mass.push(mass);
+        self.material.push(material);
+        self.id.push(id);
+        self.slot_of.push(id);
+    }
+
+    /// Positions, m (current storage order).
+    pub fn positions(&self) -> &[Vec3<T>] {
+        &self.x
+    }
+    /// Velocities, m/s.
+    pub fn velocities(&self) -> &[Vec3<T>] {
+        &self.v
+    }
+    /// Mutable velocities, m/s (for tests and drivers that perturb the state).
+    pub fn velocities_mut(&mut self) -> &mut [Vec3<T>] {
+        &mut self.v
+    }
+    /// Affine velocity fields C, 1/s.
+    pub fn affine(&self) -> &[Mat3<T>] {
+        &self.c
+    }
+    /// Elastic deformation gradients Fe.
+    pub fn deformation_gradients(&self) -> &[Mat3<T>] {
+        &self.f
+    }
+    /// Masses, kg.
+    pub fn masses(&self) -> &[T] {
+        &self.mass
+    }
+    /// Rest volumes V⁰, m³.
+    pub fn rest_volumes(&self) -> &[T] {
+        &self.vol0
+    }
+    /// Material ids.
+    pub fn materials(&self) -> &[u32] {
+        &self.material
+    }
+    /// Original index of each stored particle.
+    pub fn ids(&self) -> &[u32] {
+        &self.id
+    }
+
+    /// Re-orders every column so that new slot k holds old slot `order[k]`.
+    pub(crate) fn permute(&mut self, order: &[u32]) {
+        fn apply<X: Copy>(col: &mut Vec<X>, tmp: &mut Vec<X>, order: &[u32]) {
+            if col.is_empty() {
+                return;
+            }
+            tmp.clear();
+            tmp.extend(order.iter().map(|&o| col[o as usize]));
+            std::mem::swap(col, tmp);
+        }
+        let s = &mut self.scratch;
+        apply(&mut self.x, &mut s.v3, order);
+        apply(&mut self.v, &mut s.v3, order);
+        apply(&mut self.c, &mut s.m3, order);
+        apply(&mut self.f, &mut s.m3, order);
+        apply(&mut self.vol0, &mut s.s, order);
+        apply(&mut self.mass, &mut s.s, order);
+        apply(&mut self.material, &mut s.u, order);
+        apply(&mut self.id, &mut s.u, order);
+        apply(&mut self.plastic, &mut s.ps, order);
+        for (slot, &id) in self.id.iter().enumerate() {
+            self.slot_of[id as usize] = slot as u32;
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! The plastic pass: for the materials that have a plastic return, project the trial
+//! elastic gradients (after G2P's F update) and update the plastic state, through the
+//! material's batched method on contiguous runs of particles of that material. Skipped
+//! entirely when no material is plastic.
+
+use deform_core::{Mat3, PlasticState, Real};
+use rayon::prelude::*;
+
+use crate::MaterialGroup;
+
+const CHUNK: usize = 1024;
+
+/// Runs the plastic return for every particle of a plastic material; returns how many
+/// particles flowed.
+pub(crate) fn plastic_pass<T: Real>(
+    f: &mut [Mat3<T>],
+    state: &mut [PlasticState<T>],
+    material: &[u32],
+    materials: &[MaterialGroup<T>],
+    plastic: &[bool],
+) -> usize {
+    f.par_chunks_mut(CHUNK)
+        .zip(state.par_chunks_mut(CHUNK))
+        .zip(material.par_chunks(CHUNK))
+        .map(|((f, s), m)| {
+            let mut flowed = 0;
+            let mut k = 0;
+            while k < m.len() {
+                let id = m[k];
+                let mut e = k + 1;
+                while e < m.len() && m[e] == id {
+                    e += 1;
+                }
+                if plastic[id as usize] {
+                    flowed += materials[id as usize]
+                        .law
+                        .plastic_return_batch(&mut f[k..e], &mut s[k..e]);
+                }
+                k = e;
+            }
+            flowed
+        })
+        .sum()
+}
