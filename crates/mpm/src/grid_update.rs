@@ -43,25 +43,25 @@ pub(crate) fn grid_update<T: Real>(
     partials.clear();
     partials.resize(nb * nc, [0.0; 6]);
     let coords = &grid.coords;
-    let job = |(b, (nodes, aux)): (usize, (&mut [Node<T>], Option<&mut [Node<T>]>)),
-               part: &mut [Partial]| {
-        update_block(
-            coords[b], nodes, aux, part, ctx, gravity, walls, colliders, domain_min, dx,
-        );
-    };
+    let job =
+        |b: usize, nodes: &mut [Node<T>], aux: Option<&mut [Node<T>]>, part: &mut [Partial]| {
+            update_block(
+                coords[b], nodes, aux, part, ctx, gravity, walls, colliders, domain_min, dx,
+            );
+        };
     if grid.aux.is_empty() {
         grid.nodes
             .par_chunks_mut(BLOCK_NODES)
             .zip(partials.par_chunks_mut(nc))
             .enumerate()
-            .for_each(|(b, (n, part))| job((b, (n, None)), part));
+            .for_each(|(b, (n, part))| job(b, n, None, part));
     } else {
         grid.nodes
             .par_chunks_mut(BLOCK_NODES)
             .zip(grid.aux.par_chunks_mut(BLOCK_NODES))
             .zip(partials.par_chunks_mut(nc))
             .enumerate()
-            .for_each(|(b, ((n, a), part))| job((b, (n, Some(a))), part));
+            .for_each(|(b, ((n, a), part))| job(b, n, Some(a), part));
     }
 }
 
