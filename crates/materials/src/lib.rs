@@ -1,14 +1,29 @@
 //! # deform-materials
 //!
 //! The built-in constitutive laws of deform (`shared/DESIGN.md` §2), one model per
-//! file, each implementing [`deform_core::Material`] generically over the scalar, and
-//! [`registry`], which registers them all under the names users type.
+//! file, each implementing [`deform_core::Material`] generically over the scalar:
+//!
+//! * [`elastic`]: `linear`, `stvk`, `neo-hookean`, `neo-hookean-j`,
+//!   `bounded-neo-hookean`, `fixed-corotated`;
+//! * [`plastic`]: von Mises on Hencky strain, Bargteil 2007, snow (Stomakhin 2013),
+//!   composed with any elastic law by the parameter `plasticity`;
+//! * [`curves`]: homogeneous stress–stretch curves (uniaxial, equibiaxial, planar,
+//!   principal), the engine of `deform curves`;
+//! * [`registry`], which registers every model under the name users type, and
+//!   [`samples`], one parameter set per model (and per plastic combination) that the
+//!   conformance suite ([`deform_core::material::conformance`]) runs over.
 
+// `!(x > 0)` is deliberate: NaN input must take the "invalid" branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod curves;
 pub mod elastic;
+pub mod plastic;
 
 use std::sync::Arc;
 
-use deform_core::material::{FnFactory, MaterialRegistry};
+use deform_core::material::conformance::{ConformanceOptions, PlasticExpectation};
+use deform_core::material::{FnFactory, MaterialRegistry, Params};
 
 /// A registry holding every built-in model.
 pub fn registry() -> MaterialRegistry {
@@ -18,4 +33,134 @@ pub fn registry() -> MaterialRegistry {
             .expect("built-in names are unique");
     }
     r
+}
+
+/// A sample parameter set of a registered model, with what the conformance suite may
+/// expect of it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Registered model name.
+    pub model: &'static str,
+    /// Short label for messages, e.g. `neo-hookean+von-mises`.
+    pub label: String,
+    /// The parameter table.
+    pub params: Params,
+    /// Lamé parameters (μ, λ) the table amounts to, Pa.
+    pub lame: (f64, f64),
+    /// Whether the law is objective (all but `linear`).
+    pub objective: bool,
+    /// Plastic expectations, if the sample is plastic.
+    pub plastic: Option<PlasticExpectation>,
+}
+
+impl Sample {
+    /// Conformance options for this sample (default sample count and tolerances).
+    pub fn conformance_options(&self) -> ConformanceOptions {
+        ConformanceOptions {
+            objective: self.objective,
+            lame: Some(self.lame),
+            plastic: self.plastic,
+            ..ConformanceOptions::default()
+        }
+    }
+}
+
+/// One sample per built-in elastic model (μ = 100 Pa, λ = 27.78 Pa; one given as
+/// E, ν instead), and every elastic model with each plastic model.
+pub fn samples() -> Vec<Sample> {
+    let (mu, lambda) = (100.0, 27.78);
+    let models: [(&'static str, Params); 6] = [
+        ("linear", Params::new()),
+        ("stvk", Params::new()),
+        ("neo-hookean", Params::new()),
+        ("neo-hookean-j", Params::new()),
+        (
+            "bounded-neo-hookean",
+            Params::new().with("stress_bound", 80.0),
+        ),
+        ("fixed-corotated", Params::new()),
+    ];
+    let plastic: [(&str, Params, PlasticExpectation); 4] = [
+        (
+            "von-mises",
+            Params::new()
+                .with("plasticity", "von-mises")
+                .with("yield_stress", 5.0)
+                .with("hardening", 10.0),
+            PlasticExpectation {
+                exact: true,
+                isochoric: true,
+            },
+        ),
+        (
+            "bargteil",
+            Params::new()
+                .with("plasticity", "bargteil")
+                .with("yield_stress", 5.0)
+                .with("hardening", 10.0),
+            PlasticExpectation {
+                exact: false,
+                isochoric: true,
+            },
+        ),
+        (
+            "bargteil(rate 0.5)",
+            Params::new()
+                .with("plasticity", "bargteil")
+                .with("yield_stress", 5.0)
+                .with("plastic_flow_rate", 0.5),
+            PlasticExpectation {
+                exact: false,
+                isochoric: true,
+            },
+        ),
+        (
+            "snow",
+            Params::new().with("plasticity", "snow"),
+            PlasticExpectation {
+                exact: true,
+                isochoric: false,
+            },
+        ),
+    ];
+    let mut out = Vec::new();
+    for (model, own) in &models {
+        let mut params = own.clone().with("mu", mu).with("lambda", lambda);
+        out.push(Sample {
+            model,
+            label: model.to_string(),
+            params: params.clone(),
+            lame: (mu, lambda),
+            objective: *model != "linear",
+            plastic: None,
+        });
+        for (pname, pp, expect) in &plastic {
+            for (k, v) in pp.iter() {
+                params.insert(k, v.clone());
+            }
+            out.push(Sample {
+                model,
+                label: format!("{model}+{pname}"),
+                params: params.clone(),
+                lame: (mu, lambda),
+                objective: *model != "linear",
+                plastic: Some(*expect),
+            });
+            params = own.clone().with("mu", mu).with("lambda", lambda);
+        }
+    }
+    // The same Neo-Hookean from (E, ν): E = 2μ(1 + ν), ν = λ / (2(λ + μ)).
+    let nu = lambda / (2.0 * (lambda + mu));
+    out.push(Sample {
+        model: "neo-hookean",
+        label: "neo-hookean(E, nu)".into(),
+        params: Params::new()
+            .with("youngs_modulus", 2.0 * mu * (1.0 + nu))
+            .with("poisson_ratio", nu)
+            .with("density", 1200.0),
+        lame: (mu, lambda),
+        objective: true,
+        plastic: None,
+    });
+    out
 }

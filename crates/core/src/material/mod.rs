@@ -16,6 +16,7 @@
 //! it never panics. Solvers check `invertible()` and stop with a clear error when a
 //! non-invertible law meets J ≤ 0.
 
+pub mod conformance;
 mod error;
 pub mod isotropic;
 mod params;
@@ -23,8 +24,8 @@ mod registry;
 
 pub use error::MaterialError;
 pub use params::{
-    lame_from_params, ParamSpec, ParamValue, Params, ELASTIC_SPECS, LAMBDA, MU, POISSON_RATIO,
-    YOUNGS_MODULUS,
+    lame_from_params, ParamSpec, ParamValue, Params, DENSITY, ELASTIC_SPECS, LAMBDA, MU,
+    POISSON_RATIO, YOUNGS_MODULUS,
 };
 pub use registry::{
     Constructor, FactoryScalar, FnFactory, MaterialFactory, MaterialInfo, MaterialRegistry,
@@ -112,6 +113,20 @@ pub trait Material<T: Real>: Send + Sync {
         _fe_trial: &Mat3<T>,
         _state: &PlasticState<T>,
     ) -> Option<(Mat3<T>, PlasticState<T>)> {
+        None
+    }
+
+    /// Normalised yield function of the plastic model at (Fe, state), dimensionless:
+    /// ≤ 0 when the state is admissible, > 0 outside the elastic domain (e.g.
+    /// ‖dev τ‖ / (√(2/3) σ_y(α)) − 1 for von Mises). `None` for elastic laws. Used by
+    /// the conformance checks and by diagnostics; solvers need not call it.
+    fn yield_function(&self, _fe: &Mat3<T>, _state: &PlasticState<T>) -> Option<T> {
+        None
+    }
+
+    /// Mass density ρ of the material in the reference configuration, kg/m³, if the law
+    /// was given one (the built-ins take a `density` parameter, default 1000 kg/m³).
+    fn density(&self) -> Option<T> {
         None
     }
 

@@ -336,6 +336,10 @@ pub const MU: ParamSpec = ParamSpec::positive("mu", "Pa", "shear modulus μ (Lam
 pub const LAMBDA: ParamSpec = ParamSpec::positive("lambda", "Pa", "first Lamé parameter λ")
     .with_min(f64::NEG_INFINITY, false);
 
+/// Reference mass density ρ, kg/m³ (every built-in accepts it; default 1000).
+pub const DENSITY: ParamSpec =
+    ParamSpec::positive("density", "kg/m³", "reference mass density ρ").with_default(1000.0);
+
 /// Reads isotropic elastic constants as (μ, λ) from either `youngs_modulus` and
 /// `poisson_ratio` (μ = E / (2(1+ν)), λ = Eν / ((1+ν)(1−2ν))) or `mu` and `lambda`.
 /// Mixing the two pairs, or giving half of one, is an error.

@@ -8,9 +8,7 @@
 
 use std::sync::Arc;
 
-use deform_core::material::{
-    isotropic, lame_from_params, MaterialError, MaterialInfo, Params, ELASTIC_SPECS,
-};
+use deform_core::material::{isotropic, lame_from_params, MaterialError, MaterialInfo, Params};
 use deform_core::math::{svd3, Mat3, Real, Vec3};
 use deform_core::Material;
 
@@ -108,20 +106,24 @@ impl<T: Real> Material<T> for FixedCorotated<T> {
 
 /// Description for the registry.
 pub fn info() -> MaterialInfo {
-    MaterialInfo {
-        name: NAME.into(),
-        summary: "fixed corotated elasticity, invertible (the MPM workhorse)".into(),
-        energy: "μ ‖F − R‖² + λ/2 (J − 1)²".into(),
-        source: "Stomakhin et al. 2012, Energetically consistent invertible elasticity, eq. 2"
-            .into(),
-        params: ELASTIC_SPECS.to_vec(),
-        origin: "built-in".into(),
-    }
+    super::info(
+        NAME,
+        "fixed corotated elasticity, invertible (the MPM workhorse)",
+        "μ ‖F − R‖² + λ/2 (J − 1)²",
+        "Stomakhin et al. 2012, Energetically consistent invertible elasticity, eq. 2",
+        &[],
+    )
 }
 
 /// Registry constructor.
 pub fn create<T: Real>(mut p: Params) -> Result<Arc<dyn Material<T>>, MaterialError> {
     let (mu, lambda) = lame_from_params(NAME, &mut p)?;
-    p.finish(NAME, &["youngs_modulus", "poisson_ratio", "mu", "lambda"])?;
-    Ok(Arc::new(FixedCorotated::<T>::new(mu, lambda)))
+    crate::plastic::compose(
+        NAME,
+        FixedCorotated::<T>::new(mu, lambda),
+        mu,
+        lambda,
+        p,
+        &[],
+    )
 }

@@ -1,0 +1,1 @@
+//! Homogeneous stress–stretch curves (placeholder, filled below).
