@@ -82,6 +82,22 @@ impl<T: Real> Particles<T> {
     pub fn affine(&self) -> &[Mat3<T>] {
         &self.c
     }
+    /// Mutable affine velocity fields C, 1/s.
+    pub fn affine_mut(&mut self) -> &mut [Mat3<T>] {
+        &mut self.c
+    }
+    /// Mutable positions, m (a driver that moves particles must keep them in the domain).
+    pub fn positions_mut(&mut self) -> &mut [Vec3<T>] {
+        &mut self.x
+    }
+    /// Mutable deformation gradients.
+    pub fn deformation_gradients_mut(&mut self) -> &mut [Mat3<T>] {
+        &mut self.f
+    }
+    /// Plastic states (empty when no material is plastic).
+    pub fn plastic_states(&self) -> &[PlasticState<T>] {
+        &self.plastic
+    }
     /// Elastic deformation gradients Fe.
     pub fn deformation_gradients(&self) -> &[Mat3<T>] {
         &self.f
