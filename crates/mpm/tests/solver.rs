@@ -40,8 +40,11 @@ fn cube_body(lo: [f64; 3], hi: [f64; 3], dx: f64) -> Body {
     Body::new(0, lattice_box(lo, hi, h), Volume::Uniform(h * h * h))
 }
 
-/// Per original particle id: position, velocity.
-fn by_id(s: &MpmSolver<f64>) -> Vec<(Vec3<f64>, Vec3<f64>, Mat3<f64>, Mat3<f64>)> {
+/// Position, velocity, C, F of one particle.
+type State = (Vec3<f64>, Vec3<f64>, Mat3<f64>, Mat3<f64>);
+
+/// Per original particle id: position, velocity, C, F.
+fn by_id(s: &MpmSolver<f64>) -> Vec<State> {
     let p = s.particles();
     let mut out = vec![(Vec3::zeros(), Vec3::zeros(), Mat3::zeros(), Mat3::zeros()); p.len()];
     for (k, &id) in p.ids().iter().enumerate() {
