@@ -12,6 +12,7 @@ pub mod collider;
 pub mod material;
 pub mod math;
 pub mod output;
+pub mod plugin;
 pub mod sampling;
 pub mod scene;
 pub mod solver;

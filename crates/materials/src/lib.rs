@@ -32,6 +32,7 @@ pub fn registry() -> MaterialRegistry {
         r.register(Arc::new(FnFactory::new(info, f64, f32)))
             .expect("built-in names are unique");
     }
+    register_plugin_crates(&mut r);
     r
 }
 
@@ -163,4 +164,18 @@ pub fn samples() -> Vec<Sample> {
         plastic: None,
     });
     out
+}
+
+/// Registers the plugin crates of `plugins/` linked statically (their rlibs). This is
+/// the one place the CLI (`deform curves --material`, `deform materials`) and the scene
+/// loader (`model = "mooney-rivlin"`) get them from; the same crates also build as
+/// cdylibs to load at run time (`docs/plugins.md`).
+pub fn register_plugin_crates(r: &mut MaterialRegistry) {
+    for factory in [
+        mooney_rivlin::factory(),
+        generalized_mooney_rivlin::factory(),
+        knowles::factory(),
+    ] {
+        r.register(factory).expect("plugin crate names are unique");
+    }
 }

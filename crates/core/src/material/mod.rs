@@ -18,6 +18,7 @@
 
 pub mod conformance;
 mod error;
+pub mod invariants;
 pub mod isotropic;
 mod params;
 mod registry;
@@ -127,6 +128,14 @@ pub trait Material<T: Real>: Send + Sync {
     /// Mass density ρ of the material in the reference configuration, kg/m³, if the law
     /// was given one (the built-ins take a `density` parameter, default 1000 kg/m³).
     fn density(&self) -> Option<T> {
+        None
+    }
+
+    /// The first evaluation failure since the last call, if the law can fail (a plugin
+    /// whose call panicked or returned NaN: its outputs were set to NaN), and clears it.
+    /// Built-in laws never fail and return `None`. Solvers and drivers call it after a
+    /// non-finite result to report the cause.
+    fn take_error(&self) -> Option<MaterialError> {
         None
     }
 

@@ -125,6 +125,12 @@ impl MaterialRegistry {
         Ok(())
     }
 
+    /// Removes a model, returning its factory (used when a plugin loaded explicitly
+    /// replaces the statically linked copy of the same plugin crate).
+    pub fn remove(&mut self, name: &str) -> Option<Arc<dyn MaterialFactory>> {
+        self.factories.remove(name)
+    }
+
     /// The factory of a model.
     pub fn get(&self, name: &str) -> Result<&Arc<dyn MaterialFactory>, MaterialError> {
         self.factories
