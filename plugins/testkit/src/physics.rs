@@ -9,7 +9,7 @@ pub struct Lcg(pub u64);
 
 impl Lcg {
     /// Uniform in [0, 1).
-    pub fn next(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         self.0 = self
             .0
             .wrapping_mul(6364136223846793005)
@@ -20,10 +20,10 @@ impl Lcg {
     /// A rotation from a random unit quaternion.
     pub fn rotation(&mut self) -> Mat3<f64> {
         let q = unit_quaternion(
-            self.next() - 0.5,
-            self.next() - 0.5,
-            self.next() - 0.5,
-            self.next() - 0.5,
+            self.uniform() - 0.5,
+            self.uniform() - 0.5,
+            self.uniform() - 0.5,
+            self.uniform() - 0.5,
         );
         let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
         Mat3::new(
@@ -42,16 +42,16 @@ impl Lcg {
     /// F = R1 diag(s) R2 with stretches in [lo, hi] (J > 0).
     pub fn deformation(&mut self, lo: f64, hi: f64) -> Mat3<f64> {
         let s = Vec3::new(
-            lo + (hi - lo) * self.next(),
-            lo + (hi - lo) * self.next(),
-            lo + (hi - lo) * self.next(),
+            lo + (hi - lo) * self.uniform(),
+            lo + (hi - lo) * self.uniform(),
+            lo + (hi - lo) * self.uniform(),
         );
         self.rotation() * Mat3::from_diagonal(&s) * self.rotation()
     }
 
     /// A direction with entries in [−1, 1).
     pub fn direction(&mut self) -> Mat3<f64> {
-        Mat3::from_fn(|_, _| 2.0 * self.next() - 1.0)
+        Mat3::from_fn(|_, _| 2.0 * self.uniform() - 1.0)
     }
 }
 

@@ -666,8 +666,11 @@ impl PluginMaterial {
     }
 }
 
+/// Per-thread f64 scratch of the f32 path: (F, dF, P, Ψ).
+type Scratch = (Vec<Mat3<f64>>, Vec<Mat3<f64>>, Vec<Mat3<f64>>, Vec<f64>);
+
 thread_local! {
-    static SCRATCH: std::cell::RefCell<(Vec<Mat3<f64>>, Vec<Mat3<f64>>, Vec<Mat3<f64>>, Vec<f64>)> =
+    static SCRATCH: std::cell::RefCell<Scratch> =
         const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new(), Vec::new())) };
 }
 
