@@ -5,11 +5,12 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use deform_core::material::conformance::{check_material, ConformanceOptions, GradientRange, Rng};
 use deform_core::material::{MaterialError, MaterialRegistry, Params};
 use deform_core::math::{Mat3, Vec3};
 use deform_core::plugin::{PluginLibrary, PluginMaterial};
 use deform_core::Material;
-use deform_plugin_testkit::{cdylib, cdylib_dir, physics, PLUGIN_CRATES};
+use deform_plugin_testkit::{cdylib, cdylib_dir, PLUGIN_CRATES};
 
 /// Parameters of each plugin law for the tests (Pa).
 fn params(model: &str) -> Params {
@@ -72,8 +73,10 @@ fn plugin_crates_are_registered_statically() {
 
 #[test]
 fn dynamic_equals_static_bit_for_bit() {
-    let mut rng = physics::Lcg(11);
-    let fs: Vec<Mat3<f64>> = (0..2000).map(|_| rng.deformation(0.3, 2.5)).collect();
+    let mut rng = Rng::new(11);
+    let fs: Vec<Mat3<f64>> = (0..2000)
+        .map(|_| rng.gradient(&range(0.3, 2.5), false))
+        .collect();
     let dfs: Vec<Mat3<f64>> = (0..2000).map(|_| rng.direction()).collect();
     for m in PLUGIN_CRATES {
         let (d, _) = dynamic(m);
@@ -158,12 +161,47 @@ fn uniaxial(law: &dyn Material<f64>, l: f64) -> (f64, f64) {
     )
 }
 
+fn range(min_stretch: f64, max_stretch: f64) -> GradientRange {
+    GradientRange {
+        min_stretch,
+        max_stretch,
+        min_gap: 0.0,
+    }
+}
+
+/// Lamé parameters (μ, λ) of the test parameters at rest: μ = 2 (C10 + C01) for the
+/// Mooney–Rivlin family, μ for Knowles; bulk modulus κ, so λ = κ − 2μ/3.
+fn lame(model: &str) -> (f64, f64) {
+    let mu = if model == "knowles" {
+        80.0
+    } else {
+        2.0 * (30.0 + 12.0)
+    };
+    (mu, 900.0 - 2.0 * mu / 3.0)
+}
+
+/// The same conformance suite as the built-ins (core's `material::conformance`: rest
+/// state, P = ∂Ψ/∂F and dP = ∂P/∂F by central differences, tangent, objectivity,
+/// isotropy, small-strain limit against the linear law with the same μ, λ), for every
+/// plugin law through the C ABI and statically linked.
 #[test]
-fn every_plugin_law_passes_the_physics_checks_through_the_abi() {
+fn every_plugin_law_passes_the_conformance_suite_through_the_abi() {
     for m in PLUGIN_CRATES {
+        let opts = ConformanceOptions {
+            samples: 200,
+            lame: Some(lame(m)),
+            ..ConformanceOptions::default()
+        };
         let (d, _) = dynamic(m);
-        physics::check_law(d.as_ref(), 200).unwrap_or_else(|e| panic!("{m} (dynamic): {e}"));
-        physics::check_law(linked(m).as_ref(), 50).unwrap_or_else(|e| panic!("{m} (static): {e}"));
+        let sum =
+            check_material(d.as_ref(), &opts).unwrap_or_else(|e| panic!("{m} (dynamic): {e}"));
+        assert!(sum.stress < 1e-6 && sum.differential < 1e-6, "{m}: {sum:?}");
+        check_material(linked(m).as_ref(), &opts).unwrap_or_else(|e| panic!("{m} (static): {e}"));
+        // The f32 law through the ABI has the f64 law's properties.
+        let mut r = MaterialRegistry::new();
+        r.load_plugin(cdylib(m)).unwrap();
+        let f32law = r.create::<f32>(m, params(m)).unwrap();
+        assert_eq!(f32law.p_wave_modulus(), d.p_wave_modulus() as f32);
     }
 }
 
@@ -402,8 +440,10 @@ fn the_library_outlives_the_registry_and_instances_work_across_threads() {
         r.load_plugin(cdylib("knowles")).unwrap();
         r.create::<f64>("knowles", params("knowles")).unwrap()
     }; // registry and factory dropped; the instance keeps the library mapped.
-    let mut rng = physics::Lcg(5);
-    let fs: Vec<Mat3<f64>> = (0..4000).map(|_| rng.deformation(0.5, 1.8)).collect();
+    let mut rng = Rng::new(5);
+    let fs: Vec<Mat3<f64>> = (0..4000)
+        .map(|_| rng.gradient(&range(0.5, 1.8), false))
+        .collect();
     let mut serial = vec![Mat3::zeros(); fs.len()];
     law.first_piola_batch(&fs, &mut serial);
     let mut parallel = vec![Mat3::zeros(); fs.len()];
@@ -446,4 +486,149 @@ fn plugins_are_found_on_the_search_path_and_replace_linked_copies() {
     );
     // …and loading it again is a no-op.
     r.load_plugin(cdylib("mooney-rivlin")).unwrap();
+}
+
+fn scene_text(material: &str) -> String {
+    format!(
+        r#"
+[simulation]
+solver = "mpm"
+end_time = 0.01
+dt = 1e-4
+
+[mpm]
+domain_min = [0.0, 0.0, 0.0]
+domain_max = [1.0, 1.0, 1.0]
+dx = 0.0625
+
+[[material]]
+name = "rubber"
+{material}
+density = 1100
+
+[[body]]
+material = "rubber"
+shape = "box"
+min = [0.4, 0.4, 0.4]
+max = [0.6, 0.6, 0.6]
+particles_per_cell = 1
+"#
+    )
+}
+
+#[test]
+fn scenes_take_plugins_by_path_and_linked_plugins_by_name() {
+    use deform_core::scene::Scene;
+    let path = cdylib("mooney-rivlin");
+    let mr = "c10 = 30.0\nc01 = 12.0\nkappa = 900.0";
+    // plugin = "path" (absolute here; relative paths are taken from the scene's folder).
+    let s = Scene::parse(
+        &scene_text(&format!("plugin = {:?}\n{mr}", path.display().to_string())),
+        "s.toml",
+    )
+    .unwrap();
+    let mut r = deform_materials::registry();
+    s.load_plugins(&mut r).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        r.get("mooney-rivlin").unwrap().info().origin,
+        path.display().to_string()
+    );
+    let laws = s
+        .resolve_materials::<f64>(&r)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let f = Mat3::from_diagonal(&Vec3::new(1.2, 0.95, 0.95));
+    assert_eq!(
+        laws[0].first_piola(&f),
+        linked("mooney-rivlin").first_piola(&f)
+    );
+    // model = "mooney-rivlin": the statically linked crate, no plugin file involved.
+    let s = Scene::parse(
+        &scene_text(&format!("model = \"mooney-rivlin\"\n{mr}")),
+        "s.toml",
+    )
+    .unwrap();
+    let mut r = deform_materials::registry();
+    s.load_plugins(&mut r).unwrap();
+    let laws = s.resolve_materials::<f32>(&r).unwrap();
+    assert_eq!(
+        laws[0].p_wave_modulus(),
+        linked("mooney-rivlin").p_wave_modulus() as f32
+    );
+    // A broken plugin is a located scene error naming the file.
+    let bad = cdylib("fixture-wrong-size");
+    let text = scene_text(&format!("plugin = {:?}", bad.display().to_string()));
+    let e = Scene::parse(&text, "s.toml")
+        .unwrap()
+        .load_plugins(&mut deform_materials::registry())
+        .unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("s.toml:") && msg.contains("descriptor size") && msg.contains("wrong_size"),
+        "{msg}"
+    );
+    // A plugin parameter out of range is located at the parameter.
+    let text = scene_text(&format!(
+        "plugin = {:?}\nc10 = 30.0\nkappa = -1.0",
+        path.display().to_string()
+    ));
+    let s = Scene::parse(&text, "s.toml").unwrap();
+    let mut r = MaterialRegistry::new();
+    s.load_plugins(&mut r).unwrap();
+    let msg = s
+        .resolve_materials::<f64>(&r)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("kappa") && msg.contains(&path.display().to_string()),
+        "{msg}"
+    );
+}
+
+/// `DEFORM_PLUGIN_PATH` is read from the environment: checked in a child process (this
+/// test binary re-run with the variable set), so no test mutates its own environment.
+#[test]
+fn model_names_are_searched_on_deform_plugin_path() {
+    let dir = cdylib_dir();
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--ignored", "--exact", "search_path_child", "--nocapture"])
+        .env(
+            "DEFORM_PLUGIN_PATH",
+            format!("/nonexistent::{}", dir.display()),
+        )
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("1 passed"),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+#[ignore = "child process of model_names_are_searched_on_deform_plugin_path (needs DEFORM_PLUGIN_PATH)"]
+fn search_path_child() {
+    let dirs = deform_core::plugin::plugin_search_path();
+    assert_eq!(dirs.len(), 2, "{dirs:?}");
+    // A scene naming a model the registry does not have (an empty registry here, as a
+    // deform without the linked crates): found on the path as libknowles.so.
+    let text = scene_text("model = \"knowles\"\nmu = 80.0\nkappa = 900.0");
+    let s = deform_core::scene::Scene::parse(&text, "s.toml").unwrap();
+    let mut r = MaterialRegistry::new();
+    s.load_plugins(&mut r).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        r.get("knowles").unwrap().info().origin,
+        dirs[1].join("libknowles.so").display().to_string()
+    );
+    assert!(s.resolve_materials::<f64>(&r).is_ok());
+    let e = r
+        .resolve("still-unknown")
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("DEFORM_PLUGIN_PATH") && e.contains("/nonexistent"),
+        "{e}"
+    );
 }

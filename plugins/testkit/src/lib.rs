@@ -8,11 +8,10 @@
 //!   (so a law compiled into the cdylib is the same machine code as the statically
 //!   linked one) and in a separate target directory `<target>/plugin-cdylibs` (the
 //!   cdylib's file name carries no feature hash, so sharing the main target directory
-//!   would let the feature-less build of `cargo build --workspace` overwrite it);
-//! * [`physics`] checks a law through the `Material` trait: P = ∂Ψ/∂F and dP = ∂P/∂F
-//!   by central differences, rest state, frame indifference and isotropy.
-
-pub mod physics;
+//!   would let the feature-less build of `cargo build --workspace` overwrite it).
+//!
+//! The physics checks are core's public conformance suite
+//! (`deform_core::material::conformance`), run on the laws seen through the ABI.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -439,6 +439,34 @@ impl Scene {
         Self::parse(&text, &path.display().to_string())
     }
 
+    /// Loads what the materials need beyond `registry` (call before
+    /// [`Scene::resolve_materials`]): every `plugin = "path"` library, and for a
+    /// `model` name that is not registered, a plugin found on `DEFORM_PLUGIN_PATH`
+    /// ([`MaterialRegistry::resolve`]). Errors are located at the material's
+    /// `model`/`plugin` key. (Added by the plugins helper, issue 5.)
+    pub fn load_plugins(&self, registry: &mut MaterialRegistry) -> Result<(), SceneError> {
+        for m in &self.materials {
+            match &m.source {
+                MaterialSource::Plugin { path, .. } => {
+                    let loaded = registry.load_plugin(path).map_err(|e| m.locate(e))?;
+                    let want = m.model_name();
+                    if want != loaded {
+                        return Err(m.locate(crate::material::MaterialError::Plugin {
+                            plugin: path.display().to_string(),
+                            why: format!(
+                                "provides model `{loaded}`, not `{want}` (set model = \"{loaded}\")"
+                            ),
+                        }));
+                    }
+                }
+                MaterialSource::Model(name) => {
+                    registry.resolve(name).map_err(|e| m.locate(e))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Creates every material's law from `registry` in precision `T`, in scene order.
     /// Bad parameters are errors located at the parameter.
     pub fn resolve_materials<T: FactoryScalar>(
