@@ -92,18 +92,50 @@ impl<T: Real> BoundedNeoHookean<T> {
         })
     }
 
-    /// Solves gᵢ(y) = aᵢ b on the active set for y (yᵢ = σᵢ off it), Newton in ln y.
+    /// Solves gᵢ(y) = aᵢ b on the active set for y (yᵢ = σᵢ off it), Newton in ln y
+    /// from the current y. ψ is not convex everywhere (far from rest when λ ≫ μ, or
+    /// when the free stretches are extreme), and Newton can stall where gᵢ falls with
+    /// its own stretch; if it does, it restarts from yᵢ = 1 and then from
+    /// yᵢ = 10^(±k/2), k = 1…16, on the active set (+ for directions clamped at +b,
+    /// − for those at −b), which brackets the root from the convex side.
     fn solve_active(&self, s: &Vec3<T>, active: &[i8; 3], y: &mut Vec3<T>) -> bool {
+        let y0 = *y;
+        if self.newton_active(s, active, y) {
+            return true;
+        }
+        for k in 0..=16 {
+            *y = y0;
+            for i in 0..3 {
+                if active[i] != 0 {
+                    y[i] = T::lit(10f64.powf(active[i] as f64 * k as f64 * 0.5));
+                }
+            }
+            if self.newton_active(s, active, y) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// One Newton solve of [`Self::solve_active`] from the given y.
+    fn newton_active(&self, s: &Vec3<T>, active: &[i8; 3], y: &mut Vec3<T>) -> bool {
         let b = self.bound;
-        let tol = T::eps() * T::lit(64.0) * (b + self.mu + self.lambda.abs());
+        // The residual is measured relative to the size of the terms of gᵢ, which can
+        // exceed b by many orders of magnitude when a free stretch is extreme (an
+        // absolute tolerance is then below their round-off and is never met).
+        let tol = T::eps() * T::lit(64.0);
         let residual = |y: &Vec3<T>| -> (Vec3<T>, T) {
             let g = self.nh_grad(y);
+            let l = (y[0].ln() + y[1].ln() + y[2].ln()).abs();
             let mut r = Vec3::zeros();
             let mut n = T::zero();
             for i in 0..3 {
                 if active[i] != 0 {
                     r[i] = g[i] - T::lit(active[i] as f64) * b;
-                    n = n.max(r[i].abs());
+                    let scale = b
+                        + self.mu * (y[i] + T::one() / y[i])
+                        + self.lambda.abs() * (T::one() + l) / y[i];
+                    n = n.max(r[i].abs() / scale);
                 }
             }
             (r, n)
