@@ -2,7 +2,7 @@
 //! random deformation gradients F = R₁ diag(s) R₂ᵀ with principal stretches drawn
 //! log-uniformly in 10⁻³…10³, also with det F < 0 (the smallest stretch negated) and
 //! at det F = 0, through every sample parameter set of `deform_materials::samples()`,
-//! in `f64` and `f32`.
+//! and every plugin law (`plugins/*`, linked statically), in `f64` and `f32`.
 //!
 //! What each law must give (`docs/stability.md`, `docs/materials.md`):
 //!
@@ -25,6 +25,7 @@
 use std::sync::{Arc, OnceLock};
 
 use deform_core::material::conformance::{rotation_from_quaternion, PlasticExpectation};
+use deform_core::material::Params;
 use deform_core::math::{cast_mat3, Mat3, Vec3};
 use deform_core::{Material, PlasticState};
 use proptest::prelude::*;
@@ -54,11 +55,46 @@ fn laws() -> &'static [Law] {
                 plastic: s.plastic,
             })
             .collect();
+        // The plugin laws, linked statically into `registry()` (their parameters as in
+        // `tests/plugins.rs`, plus a nearly incompressible set).
+        for name in ["mooney-rivlin", "generalized-mooney-rivlin", "knowles"] {
+            let base = match name {
+                "mooney-rivlin" => Params::new().with("c10", 30.0).with("c01", 12.0),
+                "generalized-mooney-rivlin" => Params::new()
+                    .with("c10", 30.0)
+                    .with("c01", 12.0)
+                    .with("c20", 4.0)
+                    .with("c11", -1.5)
+                    .with("c02", 0.8)
+                    .with("c30", 0.3)
+                    .with("c21", 0.1)
+                    .with("c12", -0.05)
+                    .with("c03", 0.02),
+                _ => Params::new().with("mu", 80.0).with("b", 0.6).with("n", 2.5),
+            };
+            for kappa in [900.0, 1e6] {
+                let p = base.clone().with("kappa", kappa);
+                out.push(Law {
+                    label: format!("{name}(kappa={kappa}) [plugin]"),
+                    f64: reg.create::<f64>(name, p.clone()).unwrap(),
+                    f32: reg.create::<f32>(name, p).unwrap(),
+                    plastic: None,
+                });
+            }
+        }
         // Stiff and nearly incompressible sets (rubber-like: E = 1e6 Pa, ν = 0.45 and
         // 0.499) of every elastic model, where λ ≫ μ stresses the volume terms.
-        for model in reg.names().map(str::to_owned).collect::<Vec<_>>() {
+        let builtin = [
+            "linear",
+            "stvk",
+            "neo-hookean",
+            "neo-hookean-j",
+            "bounded-neo-hookean",
+            "fixed-corotated",
+        ];
+        for model in builtin {
             for nu in [0.45, 0.499] {
-                let mut p = deform_core::material::Params::new()
+                let mut p = Params::new()
                     .with("youngs_modulus", 1e6)
                     .with("poisson_ratio", nu);
                 if model == "bounded-neo-hookean" {
@@ -66,8 +102,8 @@ fn laws() -> &'static [Law] {
                 }
                 out.push(Law {
                     label: format!("{model}(E=1e6, nu={nu})"),
-                    f64: reg.create::<f64>(&model, p.clone()).unwrap(),
-                    f32: reg.create::<f32>(&model, p).unwrap(),
+                    f64: reg.create::<f64>(model, p.clone()).unwrap(),
+                    f32: reg.create::<f32>(model, p).unwrap(),
                     plastic: None,
                 });
             }
