@@ -16,6 +16,7 @@ pub mod plugin;
 pub mod sampling;
 pub mod scene;
 pub mod solver;
+pub mod stability;
 
 pub use material::{Material, PlasticState};
 pub use math::{Mat3, Real, Vec3};
