@@ -40,6 +40,24 @@ fn bench(c: &mut Criterion) {
     let linked = linked_reg.create::<f64>("mooney-rivlin", params()).unwrap();
     let concrete = mooney_rivlin::Plugin::create::<f64>(params()).unwrap();
 
+    // Paired measurement, robust to a machine whose load drifts: alternate the two
+    // batches and take the median of the per-round time ratios.
+    let mut ratios: Vec<f64> = (0..15)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            dynamic.first_piola_batch(black_box(&fs), black_box(&mut out));
+            let td = t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            linked.first_piola_batch(black_box(&fs), black_box(&mut out));
+            td / t.elapsed().as_secs_f64()
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    eprintln!(
+        "paired ratio dynamic/static, P over 1e5 F: median {:.3} (min {:.3}, max {:.3}, 15 rounds)",
+        ratios[7], ratios[0], ratios[14]
+    );
+
     let mut g = c.benchmark_group("first_piola_1e5");
     g.throughput(Throughput::Elements(N as u64));
     g.sample_size(20);
