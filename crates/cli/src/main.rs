@@ -2,8 +2,11 @@
 //! turns their errors into one clear line on stderr with exit code 2 (bad input) or 1
 //! (a run that failed). It knows no physics.
 
+mod build;
 mod commands;
+mod driver;
 mod error;
+mod progress;
 
 use clap::{Parser, Subcommand};
 
@@ -19,6 +22,11 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Simulate a scene (without SCENE: the built-in jelly drop) and write ParaView
+    /// frames, series.csv and summary.json.
+    Run(commands::run::RunArgs),
+    /// Validate a scene and print particle count, grid, wave speed, stable dt, memory.
+    Check(commands::check::CheckArgs),
     /// Homogeneous stress–stretch curves of one or more materials.
     Curves(commands::curves::CurvesArgs),
     /// List the material models, or describe one.
@@ -28,6 +36,8 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(a) => commands::run::run(a),
+        Command::Check(a) => commands::check::run(a),
         Command::Curves(a) => commands::curves::run(a),
         Command::Materials(a) => commands::materials::run(a),
     };

@@ -1,4 +1,6 @@
 //! One file per subcommand.
 
+pub mod check;
 pub mod curves;
 pub mod materials;
+pub mod run;

@@ -1,1 +1,122 @@
-//! Output writers.
+//! Output writers: ParaView time series (`.vtu` frames + a `.pvd` index), the
+//! per-step `series.csv`, and `summary.json`.
+//!
+//! Every file is written atomically: whole files go to a temporary name in the same
+//! directory and are renamed into place ([`write_atomic`]), so a reader (or a run that
+//! is killed) never sees half a file; `series.csv` is appended only in whole lines.
+
+mod atomic;
+mod base64;
+mod pvd;
+mod series;
+mod summary;
+mod vtu;
+
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+pub use atomic::write_atomic;
+pub use pvd::PvdIndex;
+pub use series::{SeriesRow, SeriesWriter, SERIES_COLUMNS};
+pub use summary::{StopReason, Summary};
+pub use vtu::{vtu_bytes, write_vtu};
+
+use crate::scene::Field;
+use crate::solver::FrameData;
+
+/// An output file could not be written.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// An I/O failure on a path.
+    #[error("cannot write {path}: {error}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+}
+
+impl OutputError {
+    pub(crate) fn io(path: &Path, error: std::io::Error) -> Self {
+        OutputError::Io {
+            path: path.to_path_buf(),
+            error,
+        }
+    }
+}
+
+/// The files of one run in one directory: `frame_NNNNN.vtu` + `frames.pvd`,
+/// `series.csv`, `summary.json`.
+#[derive(Debug)]
+pub struct RunOutput {
+    dir: PathBuf,
+    fields: Vec<Field>,
+    pvd: PvdIndex,
+    series: SeriesWriter,
+}
+
+impl RunOutput {
+    /// Creates `dir` (and parents) and the series file with its header. Frames and
+    /// series files from an earlier run in the same directory are removed, so the
+    /// index and the frames on disk always agree.
+    pub fn create(dir: &Path, fields: &[Field], extra_columns: &[String]) -> Result<Self, OutputError> {
+        std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
+        if let Ok(entries) = std::fs::read_dir(dir) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                let stale = (name.starts_with("frame_") && name.ends_with(".vtu"))
+                    || name == "frames.pvd"
+                    || name == "series.csv"
+                    || name == "summary.json";
+                if stale {
+                    std::fs::remove_file(e.path()).map_err(|err| OutputError::io(&e.path(), err))?;
+                }
+            }
+        }
+        let series = SeriesWriter::create(&dir.join("series.csv"), extra_columns)?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            fields: fields.to_vec(),
+            pvd: PvdIndex::default(),
+            series,
+        })
+    }
+
+    /// The output directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Number of frames written.
+    pub fn frames(&self) -> usize {
+        self.pvd.len()
+    }
+
+    /// Writes frame `frame_NNNNN.vtu` at simulated `time` (s), then the updated
+    /// `frames.pvd`, and flushes the series rows so far.
+    pub fn write_frame(&mut self, time: f64, frame: &FrameData) -> Result<(), OutputError> {
+        let name = format!("frame_{:05}.vtu", self.pvd.len());
+        write_vtu(&self.dir.join(&name), frame, &self.fields)?;
+        self.pvd.push(time, name);
+        self.pvd.write(&self.dir.join("frames.pvd"))?;
+        self.series.flush()
+    }
+
+    /// Queues a series row (written in whole lines at the next frame or flush).
+    pub fn push_row(&mut self, row: &SeriesRow) {
+        self.series.push(row);
+    }
+
+    /// Writes queued series rows.
+    pub fn flush(&mut self) -> Result<(), OutputError> {
+        self.series.flush()
+    }
+
+    /// Flushes the series and writes `summary.json`.
+    pub fn finish(&mut self, summary: &Summary) -> Result<(), OutputError> {
+        self.series.flush()?;
+        summary.write(&self.dir.join("summary.json"))
+    }
+}

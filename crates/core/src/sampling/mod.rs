@@ -58,6 +58,31 @@ pub fn lattice_points(
     out
 }
 
+/// Number of lattice points inside `shape`, without storing them.
+pub fn count_lattice_points(shape: &Shape, origin: [f64; 3], dx: f64, particles_per_cell: [usize; 3]) -> u64 {
+    let Some((lo, hi)) = shape.bounding_box() else {
+        return 0;
+    };
+    let h: [f64; 3] = std::array::from_fn(|d| dx / particles_per_cell[d] as f64);
+    let r: [_; 3] = std::array::from_fn(|d| index_range(origin[d], h[d], lo[d], hi[d]));
+    if matches!(shape, Shape::Box { .. }) {
+        return r.iter().map(|r| (r.end() - r.start() + 1).max(0) as u64).product();
+    }
+    let mut n = 0;
+    for i in r[0].clone() {
+        let x = origin[0] + (i as f64 + 0.5) * h[0];
+        for j in r[1].clone() {
+            let y = origin[1] + (j as f64 + 0.5) * h[1];
+            for k in r[2].clone() {
+                if shape.contains([x, y, origin[2] + (k as f64 + 0.5) * h[2]]) {
+                    n += 1;
+                }
+            }
+        }
+    }
+    n
+}
+
 /// Samples a body: lattice points in its shape, and their initial velocities.
 pub fn sample_body(body: &Body, origin: [f64; 3], dx: f64) -> Sampled {
     let positions = lattice_points(&body.shape, origin, dx, body.particles_per_cell);
@@ -86,6 +111,7 @@ mod tests {
         let dx = 1.0 / 64.0;
         let small = lattice_points(&cube(0.4, 0.6), [0.0; 3], dx, [2; 3]);
         assert_eq!(small.len(), 26usize.pow(3));
+        assert_eq!(count_lattice_points(&cube(0.4, 0.6), [0.0; 3], dx, [2; 3]), 26u64.pow(3));
         let big = lattice_points(&cube(0.3, 0.7), [0.0; 3], dx, [2; 3]);
         assert_eq!(big.len(), 52usize.pow(3));
         // First coordinate (i + 0.5) h with i = ceil(0.4·128 − 0.5) = 51.
@@ -103,6 +129,7 @@ mod tests {
         };
         let dx = 0.01;
         let n = lattice_points(&s, [0.0; 3], dx, [2; 3]).len() as f64;
+        assert_eq!(count_lattice_points(&s, [0.0; 3], dx, [2; 3]) as f64, n);
         let v = n * (dx / 2.0).powi(3);
         assert!((v / s.volume() - 1.0).abs() < 0.01, "{v} vs {}", s.volume());
     }

@@ -135,12 +135,32 @@ pub struct MpmSettings {
     /// FLIP fraction for `transfer = "flip"`, 0…1 (default 0.95).
     pub flip_ratio: f64,
     /// Boundary condition of the domain walls (default separate).
-    pub wall: Boundary,
-    /// Wall thickness in grid nodes (default 3).
-    pub wall_thickness: usize,
+    pub wall: Wall,
+    /// Wall thickness, m (default 3 dx): nodes within round(wall_thickness / dx)
+    /// nodes of a domain face are wall nodes.
+    pub wall_thickness: f64,
+}
+
+/// The domain walls' condition (`wall = "…"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Wall {
+    /// No walls: material reaching the domain boundary stops the run.
+    None,
+    /// Wall nodes have zero velocity.
+    Sticky,
+    /// The normal velocity at the wall is removed.
+    Slip,
+    /// The normal velocity into the wall is removed (the `shared/BENCH.md` rule).
+    Separate,
 }
 
 impl MpmSettings {
+    /// Wall thickness in nodes, round(wall_thickness / dx).
+    pub fn wall_nodes(&self) -> usize {
+        (self.wall_thickness / self.dx).round() as usize
+    }
+
     /// Grid nodes per axis: nodes sit at `domain_min + i dx` for `0 ≤ i < n`, with
     /// n = round((domain_max − domain_min) / dx) (the grid of `shared/BENCH.md`).
     pub fn grid_nodes(&self) -> [usize; 3] {
@@ -334,14 +354,14 @@ pub struct ColliderSpec {
     pub friction: f64,
 }
 
-/// `[[probe]]`: a region whose particles' mean position and velocity and total force
+/// `[[probe]]`: a box region whose particles' mean position and velocity and total force
 /// are recorded every series row. Membership is decided at t = 0 (the particles
 /// initially inside are followed).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Probe {
     /// Name (prefix of its columns in `series.csv`).
     pub name: String,
-    /// Region (not a half-space).
+    /// Region (a box).
     pub region: Shape,
 }
 

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::sph::SphSection;
-use super::{Boundary, Field, Kernel, Precision, SolverKind, Transfer};
+use super::{Boundary, Field, Kernel, Precision, SolverKind, Transfer, Wall};
 use crate::material::ParamValue;
 
 pub(crate) type S<T> = Spanned<T>;
@@ -88,8 +88,8 @@ pub(crate) struct RawMpm {
     pub kernel: Option<S<Kernel>>,
     pub transfer: Option<S<Transfer>>,
     pub flip_ratio: Option<S<f64>>,
-    pub wall: Option<S<Boundary>>,
-    pub wall_thickness: Option<S<i64>>,
+    pub wall: Option<S<Wall>>,
+    pub wall_thickness: Option<S<f64>>,
 }
 
 /// `[[material]]`: fixed keys plus the law's parameters flattened into the same table

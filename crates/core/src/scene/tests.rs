@@ -136,8 +136,8 @@ fn good_scene_parses_with_defaults() {
     let m = s.mpm.as_ref().unwrap();
     assert_eq!(m.grid_nodes(), [64; 3]);
     assert_eq!(
-        (m.kernel, m.transfer, m.wall, m.wall_thickness),
-        (Kernel::Quadratic, Transfer::Apic, Boundary::Separate, 3)
+        (m.kernel, m.transfer, m.wall, m.wall_nodes()),
+        (Kernel::Quadratic, Transfer::Apic, Wall::Separate, 3)
     );
     assert_eq!(s.materials[0].density, 1000.0);
     assert_eq!(s.materials[0].params, Params::new().with("stiffness", 1e5));

@@ -293,8 +293,14 @@ fn mpm(ctx: &Ctx, m: &raw::RawMpm) -> Result<MpmSettings, SceneError> {
         .as_ref()
         .map_or(Kernel::Quadratic, |k| *k.get_ref());
     let wall_thickness = match &m.wall_thickness {
-        None => 3,
-        Some(t) => ctx.count(t, "mpm.wall_thickness", 1, 64)?,
+        None => 3.0 * dx,
+        Some(t) => {
+            let x = ctx.positive(t, "mpm.wall_thickness", "m")?;
+            if (x / dx).round() < 1.0 {
+                return ctx.invalid(t.span(), "mpm.wall_thickness", format!("{x} is less than half a cell (dx = {dx})"), "a thickness of at least dx / 2, m");
+            }
+            x
+        }
     };
     let settings = MpmSettings {
         domain_min: lo,
@@ -303,11 +309,11 @@ fn mpm(ctx: &Ctx, m: &raw::RawMpm) -> Result<MpmSettings, SceneError> {
         kernel,
         transfer: m.transfer.as_ref().map_or(Transfer::Apic, |t| *t.get_ref()),
         flip_ratio: 0.95,
-        wall: m.wall.as_ref().map_or(Boundary::Separate, |w| *w.get_ref()),
+        wall: m.wall.as_ref().map_or(Wall::Separate, |w| *w.get_ref()),
         wall_thickness,
     };
     let n = settings.grid_nodes();
-    let min_nodes = 2 * wall_thickness + 2;
+    let min_nodes = 2 * settings.wall_nodes() + 2;
     if n.iter().any(|&k| k < min_nodes) {
         return ctx.invalid(
             m.dx.span(),
@@ -650,7 +656,11 @@ fn body(
 
 fn collider(ctx: &Ctx, c: &raw::RawCollider) -> Result<ColliderSpec, SceneError> {
     let name = check_name(ctx, &c.name, "collider.name")?;
-    let shape = shape(ctx, &c.shape_fields(), "collider", true)?;
+    let fields = c.shape_fields();
+    if *fields.shape.get_ref() == ShapeKind::Torus {
+        return ctx.invalid(fields.shape.span(), "collider.shape", "is \"torus\", which colliders do not support", "\"box\", \"sphere\", \"cylinder\" or \"half-space\"");
+    }
+    let shape = shape(ctx, &fields, "collider", true)?;
     let kind = c
         .motion
         .as_ref()

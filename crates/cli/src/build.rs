@@ -1,0 +1,34 @@
+//! From a validated scene to a running solver: the material registry (built-ins and
+//! the scene's plugins) and the solver the scene asks for.
+
+use deform_core::material::MaterialRegistry;
+use deform_core::scene::{MaterialSource, Scene, SolverKind};
+use deform_core::solver::Solver;
+
+use crate::CliError;
+
+/// The built-in models, plus the scene's plugins when plugin loading is available.
+pub fn registry(scene: &Scene) -> Result<MaterialRegistry, CliError> {
+    let registry = deform_materials::registry();
+    for m in &scene.materials {
+        if let MaterialSource::Plugin { path, .. } = &m.source {
+            return Err(CliError::input(format!(
+                "material `{}`: plugin {} cannot be loaded: this build has no plugin loader yet",
+                m.name,
+                path.display()
+            )));
+        }
+    }
+    Ok(registry)
+}
+
+/// Builds the scene's solver.
+pub fn solver(scene: &Scene, registry: &MaterialRegistry) -> Result<Box<dyn Solver>, CliError> {
+    match scene.simulation.solver {
+        SolverKind::Mpm => deform_mpm::scene::build(scene, registry).map_err(CliError::input),
+        SolverKind::Sph => Err(CliError::input(format!(
+            "{}: solver = \"sph\" cannot be run from a scene file yet",
+            scene.origin
+        ))),
+    }
+}

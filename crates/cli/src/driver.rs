@@ -1,0 +1,208 @@
+//! The step loop: time-step choice, guards, series rows, frames, summary.
+//!
+//! ```text
+//! write frame 0
+//! while t < end_time and not interrupted:
+//!     dt = fixed dt, or min(cfl × solver.stable_dt(), end_time − t)
+//!     solver.step(dt)?            — on StepError: stop, keep the frames written,
+//!                                   write the pre-step state if it is finite
+//!     every series_every steps: diagnostics, collider wrenches, probes → series.csv
+//!     each frame_every of simulated time: frame_NNNNN.vtu, frames.pvd
+//! write the final frame (if not just written) and summary.json
+//! ```
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use deform_core::output::{RunOutput, SeriesRow, StopReason, Summary};
+use deform_core::scene::{Scene, TimeStep};
+use deform_core::solver::{FrameData, ProbeReading, Solver, StepError, Wrench};
+
+use crate::progress::Progress;
+
+/// How the loop ended.
+pub struct Outcome {
+    /// The summary that was written.
+    pub summary: Summary,
+    /// The step error, if one stopped the run.
+    pub error: Option<StepError>,
+}
+
+fn reason(e: &StepError) -> StopReason {
+    match e {
+        StepError::NonFinite { .. } => StopReason::NonFinite,
+        StepError::Inverted { .. } => StopReason::Inverted,
+        StepError::LeftDomain { .. } => StopReason::LeftDomain,
+        StepError::Unstable { .. } => StopReason::Unstable,
+        StepError::NoConvergence(_) => StopReason::NoConvergence,
+    }
+}
+
+fn finite(frame: &FrameData) -> bool {
+    frame.position.iter().chain(&frame.velocity).flatten().all(|x| x.is_finite())
+}
+
+/// Static facts for the summary.
+pub struct RunInfo {
+    /// Scene as given.
+    pub scene_name: String,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+/// Runs `solver` to the scene's end time, writing into `out`.
+pub fn run(
+    solver: &mut dyn Solver,
+    scene: &Scene,
+    out: &mut RunOutput,
+    info: &RunInfo,
+    progress: &mut Progress,
+    interrupted: &AtomicBool,
+) -> Result<Outcome, deform_core::output::OutputError> {
+    let sim = &scene.simulation;
+    let end_time = sim.end_time;
+    let frame_every = scene.output.frame_every;
+    let series_every = scene.output.series_every as u64;
+    let particles = solver.particle_count();
+
+    let mut frame = FrameData::default();
+    let mut wrenches: Vec<Wrench> = Vec::new();
+    let mut probes: Vec<ProbeReading> = Vec::new();
+    let mut row = SeriesRow::default();
+
+    let start = Instant::now();
+    let mut step_seconds = 0.0;
+    let mut steps: u64 = 0;
+    // Fixed dt: exactly n = round(end_time / dt) steps of dt (no shortened last step,
+    // so the discrete answers of `shared/BENCH.md` hold).
+    let fixed_steps = match sim.dt {
+        TimeStep::Fixed(dt) => Some(((end_time / dt) - 1e-9).ceil().max(1.0) as u64),
+        TimeStep::Auto => None,
+    };
+
+    solver.frame(&mut frame);
+    out.write_frame(solver.time(), &frame)?;
+    let mut frames_due: u64 = 1;
+    let mut last_frame_step = 0;
+    let mut stop = StopReason::Completed;
+    let mut error = None;
+
+    loop {
+        let t = solver.time();
+        let done = match fixed_steps {
+            Some(n) => steps >= n,
+            None => t >= end_time * (1.0 - 1e-12),
+        };
+        if done {
+            break;
+        }
+        if interrupted.load(Ordering::SeqCst) {
+            stop = StopReason::Interrupted;
+            break;
+        }
+        let dt = match sim.dt {
+            TimeStep::Fixed(dt) => dt,
+            TimeStep::Auto => (sim.cfl * solver.stable_dt()).min(end_time - t),
+        };
+        let ts = Instant::now();
+        let result = solver.step(dt);
+        step_seconds += ts.elapsed().as_secs_f64();
+        if let Err(e) = result {
+            stop = reason(&e);
+            progress.println(&format!("step {} at t = {t:.6} s failed: {e}", steps + 1));
+            error = Some(e);
+            break;
+        }
+        steps += 1;
+        let t = solver.time();
+
+        if steps % series_every == 0 {
+            let d = solver.diagnostics();
+            solver.collider_wrenches(&mut wrenches);
+            solver.probe_readings(&mut probes);
+            row.step = steps;
+            row.time = t;
+            row.dt = dt;
+            row.kinetic_energy = d.kinetic_energy;
+            row.elastic_energy = d.elastic_energy;
+            row.momentum = d.momentum;
+            row.com = d.center_of_mass;
+            row.extra.clear();
+            for w in &wrenches {
+                row.extra.extend_from_slice(&w.force);
+            }
+            for p in &probes {
+                row.extra.extend_from_slice(&p.position);
+                row.extra.extend_from_slice(&p.velocity);
+                row.extra.extend_from_slice(&p.force);
+            }
+            out.push_row(&row);
+        }
+
+        if t >= frames_due as f64 * frame_every * (1.0 - 1e-9) {
+            while t >= frames_due as f64 * frame_every * (1.0 - 1e-9) {
+                frames_due += 1;
+            }
+            solver.frame(&mut frame);
+            out.write_frame(t, &frame)?;
+            last_frame_step = steps;
+        }
+        progress.update(start, steps, t, end_time);
+    }
+
+    // The final state: after the end time or an interruption, always; after a failed
+    // step, only if the solver kept a finite pre-step state (the last good one).
+    if last_frame_step != steps {
+        solver.frame(&mut frame);
+        if error.is_none() || finite(&frame) {
+            out.write_frame(solver.time(), &frame)?;
+        }
+    }
+    progress.finish();
+
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let simulated_time = solver.time();
+    let mut versions = std::collections::BTreeMap::new();
+    // Every crate of the workspace shares one version.
+    versions.insert("deform".into(), env!("CARGO_PKG_VERSION").into());
+    versions.insert("vtk_xml".into(), "1.0".into());
+    versions.insert("series_csv".into(), "1".into());
+    let summary = Summary {
+        scene_hash: scene.hash.clone(),
+        scene: info.scene_name.clone(),
+        deform_version: env!("CARGO_PKG_VERSION").into(),
+        versions,
+        solver: match sim.solver {
+            deform_core::scene::SolverKind::Mpm => "mpm".into(),
+            deform_core::scene::SolverKind::Sph => "sph".into(),
+        },
+        precision: match sim.precision {
+            deform_core::scene::Precision::F64 => "f64".into(),
+            deform_core::scene::Precision::F32 => "f32".into(),
+        },
+        threads: info.threads,
+        particles,
+        steps,
+        simulated_time,
+        wall_seconds,
+        step_seconds,
+        ns_per_particle_step: if steps > 0 && particles > 0 {
+            step_seconds * 1e9 / (steps as f64 * particles as f64)
+        } else {
+            0.0
+        },
+        real_time_factor: if wall_seconds > 0.0 { simulated_time / wall_seconds } else { 0.0 },
+        frames: out.frames(),
+        stop_reason: stop,
+        message: error.as_ref().map_or(
+            if stop == StopReason::Interrupted {
+                "interrupted by the user".into()
+            } else {
+                String::new()
+            },
+            |e| e.to_string(),
+        ),
+    };
+    out.finish(&summary)?;
+    Ok(Outcome { summary, error })
+}
