@@ -3,7 +3,7 @@
 //! ```text
 //! write frame 0
 //! while t < end_time and not interrupted:
-//!     dt = fixed dt, or min(cfl × solver.stable_dt(), end_time − t)
+//!     dt = fixed dt, or min(solver.stable_dt(), end_time − t)   (stable_dt includes cfl)
 //!     solver.step(dt)?            — on StepError: stop, keep the frames written,
 //!                                   write the pre-step state if it is finite
 //!     every series_every steps: diagnostics, collider wrenches, probes → series.csv
@@ -39,7 +39,12 @@ fn reason(e: &StepError) -> StopReason {
 }
 
 fn finite(frame: &FrameData) -> bool {
-    frame.position.iter().chain(&frame.velocity).flatten().all(|x| x.is_finite())
+    frame
+        .position
+        .iter()
+        .chain(&frame.velocity)
+        .flatten()
+        .all(|x| x.is_finite())
 }
 
 /// Static facts for the summary.
@@ -102,7 +107,8 @@ pub fn run(
         }
         let dt = match sim.dt {
             TimeStep::Fixed(dt) => dt,
-            TimeStep::Auto => (sim.cfl * solver.stable_dt()).min(end_time - t),
+            // The solver's stable dt already includes the scene's CFL number.
+            TimeStep::Auto => solver.stable_dt().min(end_time - t),
         };
         let ts = Instant::now();
         let result = solver.step(dt);
@@ -191,7 +197,11 @@ pub fn run(
         } else {
             0.0
         },
-        real_time_factor: if wall_seconds > 0.0 { simulated_time / wall_seconds } else { 0.0 },
+        real_time_factor: if wall_seconds > 0.0 {
+            simulated_time / wall_seconds
+        } else {
+            0.0
+        },
         frames: out.frames(),
         stop_reason: stop,
         message: error.as_ref().map_or(

@@ -55,6 +55,7 @@ mod params;
 mod particles;
 mod plastic;
 pub mod reference;
+pub mod scene;
 mod solver;
 mod stress;
 

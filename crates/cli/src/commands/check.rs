@@ -41,15 +41,25 @@ fn norm(v: [f64; 3]) -> f64 {
 pub fn run(args: CheckArgs) -> Result<(), CliError> {
     let scene = Scene::load(&args.scene).map_err(CliError::input)?;
     let registry = build::registry(&scene)?;
-    let laws = scene.resolve_materials::<f64>(&registry).map_err(CliError::input)?;
+    let laws = scene
+        .resolve_materials::<f64>(&registry)
+        .map_err(CliError::input)?;
     let sim = &scene.simulation;
     let mut warnings: Vec<String> = Vec::new();
 
-    println!("scene {} (sha256 {})", args.scene.display(), &scene.hash[..16]);
+    println!(
+        "scene {} (sha256 {})",
+        args.scene.display(),
+        &scene.hash[..16]
+    );
     println!(
         "  solver {:?}, precision {}, end_time {} s, gravity {:?} m/s²",
         sim.solver,
-        if sim.precision == Precision::F64 { "f64" } else { "f32" },
+        if sim.precision == Precision::F64 {
+            "f64"
+        } else {
+            "f32"
+        },
         sim.end_time,
         sim.gravity
     );
@@ -66,7 +76,11 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             m.density,
             law.p_wave_modulus(),
             c,
-            if law.has_plasticity() { ", plastic" } else { "" },
+            if law.has_plasticity() {
+                ", plastic"
+            } else {
+                ""
+            },
             if law.invertible() { ", invertible" } else { "" },
         );
     }
@@ -91,7 +105,7 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
         v_max = v_max.max(norm(b.velocity) + b.angular_velocity.map_or(0.0, |w| norm(w) * radius));
         if dx.is_finite() {
             // Active 4³-node blocks around the body's box (one block of margin).
-            grid_nodes_est += (0..3).map(|d| ((hi[d] - lo[d]) / dx + 8.0)).product::<f64>();
+            grid_nodes_est += (0..3).map(|d| (hi[d] - lo[d]) / dx + 8.0).product::<f64>();
         }
         println!(
             "  {:<3} {:<9} material {:<12} {:>10} particles ({}×{}×{} per cell), velocity {:?} m/s",
@@ -105,11 +119,15 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             b.velocity
         );
         if n == 0 {
-            warnings.push(format!("body {} has no particles (smaller than the particle spacing)", i + 1));
+            warnings.push(format!(
+                "body {} has no particles (smaller than the particle spacing)",
+                i + 1
+            ));
         }
         if let Some(m) = &scene.mpm {
             let t = m.wall_nodes() as f64 * m.dx;
-            let in_wall = (0..3).any(|d| lo[d] < m.domain_min[d] + t || hi[d] > m.domain_max[d] - t);
+            let in_wall =
+                (0..3).any(|d| lo[d] < m.domain_min[d] + t || hi[d] > m.domain_max[d] - t);
             if in_wall {
                 warnings.push(format!(
                     "body {} reaches into the {} m thick domain walls: those particles start stuck",
@@ -132,7 +150,11 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
     }
     println!("particles: {particles}");
 
-    let precision_scale = if sim.precision == Precision::F64 { 1.0 } else { 0.5 };
+    let precision_scale = if sim.precision == Precision::F64 {
+        1.0
+    } else {
+        0.5
+    };
     if let Some(m) = &scene.mpm {
         let n = m.grid_nodes();
         println!(
@@ -157,7 +179,10 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             }
             TimeStep::Auto => {
                 let dt = sim.cfl * dt_limit;
-                println!("dt: auto, about cfl × stable dt = {} × {:.4e} = {:.4e} s at the start", sim.cfl, dt_limit, dt);
+                println!(
+                    "dt: auto, about cfl × stable dt = {} × {:.4e} = {:.4e} s at the start",
+                    sim.cfl, dt_limit, dt
+                );
                 dt
             }
         };
@@ -166,7 +191,8 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
         if steps > 1e7 {
             warnings.push(format!("about {steps:.0} steps: a very long run"));
         }
-        let mem = precision_scale * (particles as f64 * PARTICLE_BYTES_F64 + grid_nodes_est * NODE_BYTES_F64);
+        let mem = precision_scale
+            * (particles as f64 * PARTICLE_BYTES_F64 + grid_nodes_est * NODE_BYTES_F64);
         println!(
             "memory estimate: {} ({} particles, about {:.0} active grid nodes)",
             human_bytes(mem),
@@ -199,14 +225,27 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
         warnings.push("the frames would take more than 20 GiB of disk: raise frame_every".into());
     }
     for c in &scene.colliders {
-        println!("collider {}: {} {:?}, {}", c.name, c.shape.kind_name(), c.boundary, match &c.motion {
-            Motion::Static => "static".to_string(),
-            Motion::Kinematic { velocity, angular_velocity } => format!("kinematic v = {velocity:?} m/s, ω = {angular_velocity:?} rad/s"),
-            Motion::Keyframes(k) => format!("{} keyframes", k.len()),
-        });
+        println!(
+            "collider {}: {} {:?}, {}",
+            c.name,
+            c.shape.kind_name(),
+            c.boundary,
+            match &c.motion {
+                Motion::Static => "static".to_string(),
+                Motion::Kinematic {
+                    velocity,
+                    angular_velocity,
+                } => format!("kinematic v = {velocity:?} m/s, ω = {angular_velocity:?} rad/s"),
+                Motion::Keyframes(k) => format!("{} keyframes", k.len()),
+            }
+        );
     }
     for p in &scene.probes {
-        println!("probe {}: {:?}", p.name, p.region.bounding_box().unwrap_or_default());
+        println!(
+            "probe {}: {:?}",
+            p.name,
+            p.region.bounding_box().unwrap_or_default()
+        );
     }
     if warnings.is_empty() {
         println!("ok");

@@ -36,7 +36,10 @@ pub struct RunArgs {
 /// Loads the scene file, or the built-in default: (scene, name for messages).
 pub fn load_scene(path: Option<&Path>) -> Result<(Scene, String), CliError> {
     match path {
-        Some(p) => Ok((Scene::load(p).map_err(CliError::input)?, p.display().to_string())),
+        Some(p) => Ok((
+            Scene::load(p).map_err(CliError::input)?,
+            p.display().to_string(),
+        )),
         None => Ok((
             Scene::parse(DEFAULT_SCENE, DEFAULT_SCENE_NAME).map_err(CliError::input)?,
             format!("{DEFAULT_SCENE_NAME} (built-in)"),
@@ -59,7 +62,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     let registry = build::registry(&scene)?;
     let mut solver = pool.install(|| build::solver(&scene, &registry))?;
     let dir = args.out.clone().unwrap_or_else(|| scene.output.dir.clone());
-    let mut out = RunOutput::create(&dir, &scene.output.fields, &scene.extra_series_columns()).map_err(CliError::run)?;
+    let mut out = RunOutput::create(&dir, &scene.output.fields, &scene.extra_series_columns())
+        .map_err(CliError::run)?;
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {
@@ -86,7 +90,16 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         threads,
     };
     let outcome = pool
-        .install(|| driver::run(solver.as_mut(), &scene, &mut out, &info, &mut progress, &interrupted))
+        .install(|| {
+            driver::run(
+                solver.as_mut(),
+                &scene,
+                &mut out,
+                &info,
+                &mut progress,
+                &interrupted,
+            )
+        })
         .map_err(CliError::run)?;
     let s = &outcome.summary;
     progress.println(&format!(

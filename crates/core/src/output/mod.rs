@@ -61,7 +61,11 @@ impl RunOutput {
     /// Creates `dir` (and parents) and the series file with its header. Frames and
     /// series files from an earlier run in the same directory are removed, so the
     /// index and the frames on disk always agree.
-    pub fn create(dir: &Path, fields: &[Field], extra_columns: &[String]) -> Result<Self, OutputError> {
+    pub fn create(
+        dir: &Path,
+        fields: &[Field],
+        extra_columns: &[String],
+    ) -> Result<Self, OutputError> {
         std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
         if let Ok(entries) = std::fs::read_dir(dir) {
             for e in entries.flatten() {
@@ -71,7 +75,8 @@ impl RunOutput {
                     || name == "series.csv"
                     || name == "summary.json";
                 if stale {
-                    std::fs::remove_file(e.path()).map_err(|err| OutputError::io(&e.path(), err))?;
+                    std::fs::remove_file(e.path())
+                        .map_err(|err| OutputError::io(&e.path(), err))?;
                 }
             }
         }

@@ -119,7 +119,16 @@ mod tests {
 
     #[test]
     fn numbers_round_trip() {
-        for x in [0.0, 1.0, -1.4905, 0.437712975, 1e-7, 3.3e20, -2.5e-12, 123456.789] {
+        for x in [
+            0.0,
+            1.0,
+            -1.4905,
+            0.437712975,
+            1e-7,
+            3.3e20,
+            -2.5e-12,
+            123456.789,
+        ] {
             assert_eq!(num(x).parse::<f64>().unwrap(), x, "{}", num(x));
         }
         assert_eq!(num(0.5), "0.5");
@@ -131,7 +140,11 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("deform-series-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("series.csv");
-        let mut w = SeriesWriter::create(&p, &["plate_fx".into(), "plate_fy".into(), "plate_fz".into()]).unwrap();
+        let mut w = SeriesWriter::create(
+            &p,
+            &["plate_fx".into(), "plate_fy".into(), "plate_fz".into()],
+        )
+        .unwrap();
         w.push(&SeriesRow {
             step: 1,
             time: 1e-4,

@@ -39,20 +39,40 @@ pub fn vtu_bytes(frame: &FrameData, fields: &[Field]) -> String {
     for &f in fields {
         let name = f.name();
         match f {
-            Field::Velocity if frame.velocity.len() == n => {
-                data_array(&mut s, "Float64", name, 3, &f64_bytes(frame.velocity.iter().flatten().copied()))
-            }
-            Field::J if frame.jacobian.len() == n => {
-                data_array(&mut s, "Float64", name, 1, &f64_bytes(frame.jacobian.iter().copied()))
-            }
-            Field::VonMises if frame.von_mises.len() == n => {
-                data_array(&mut s, "Float64", name, 1, &f64_bytes(frame.von_mises.iter().copied()))
-            }
-            Field::PlasticStrain if frame.plastic_strain.len() == n => {
-                data_array(&mut s, "Float64", name, 1, &f64_bytes(frame.plastic_strain.iter().copied()))
-            }
+            Field::Velocity if frame.velocity.len() == n => data_array(
+                &mut s,
+                "Float64",
+                name,
+                3,
+                &f64_bytes(frame.velocity.iter().flatten().copied()),
+            ),
+            Field::J if frame.jacobian.len() == n => data_array(
+                &mut s,
+                "Float64",
+                name,
+                1,
+                &f64_bytes(frame.jacobian.iter().copied()),
+            ),
+            Field::VonMises if frame.von_mises.len() == n => data_array(
+                &mut s,
+                "Float64",
+                name,
+                1,
+                &f64_bytes(frame.von_mises.iter().copied()),
+            ),
+            Field::PlasticStrain if frame.plastic_strain.len() == n => data_array(
+                &mut s,
+                "Float64",
+                name,
+                1,
+                &f64_bytes(frame.plastic_strain.iter().copied()),
+            ),
             Field::MaterialId if frame.material_id.len() == n => {
-                let b: Vec<u8> = frame.material_id.iter().flat_map(|&m| (m as i32).to_le_bytes()).collect();
+                let b: Vec<u8> = frame
+                    .material_id
+                    .iter()
+                    .flat_map(|&m| (m as i32).to_le_bytes())
+                    .collect();
                 data_array(&mut s, "Int32", name, 1, &b)
             }
             // A solver that does not fill a column: leave the array out.
@@ -60,7 +80,13 @@ pub fn vtu_bytes(frame: &FrameData, fields: &[Field]) -> String {
         }
     }
     s.push_str("      </PointData>\n      <Points>\n");
-    data_array(&mut s, "Float64", "position", 3, &f64_bytes(frame.position.iter().flatten().copied()));
+    data_array(
+        &mut s,
+        "Float64",
+        "position",
+        3,
+        &f64_bytes(frame.position.iter().flatten().copied()),
+    );
     s.push_str("      </Points>\n      <Cells>\n");
     let conn: Vec<u8> = (0..n as i64).flat_map(i64::to_le_bytes).collect();
     data_array(&mut s, "Int64", "connectivity", 1, &conn);
@@ -97,7 +123,11 @@ mod tests {
         let raw = decode(&xml[head_end + 1..body_end]).unwrap();
         let len = u64::from_le_bytes(raw[..8].try_into().unwrap()) as usize;
         assert_eq!(len, raw.len() - 8, "header byte count of {name}");
-        (attr("type"), attr("NumberOfComponents").parse().unwrap(), raw[8..].to_vec())
+        (
+            attr("type"),
+            attr("NumberOfComponents").parse().unwrap(),
+            raw[8..].to_vec(),
+        )
     }
 
     #[test]
@@ -114,7 +144,10 @@ mod tests {
         assert!(xml.contains("NumberOfPoints=\"2\" NumberOfCells=\"2\""));
         let (ty, nc, b) = array(&xml, "position");
         assert_eq!((ty.as_str(), nc), ("Float64", 3));
-        let v: Vec<f64> = b.chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let v: Vec<f64> = b
+            .chunks(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect();
         assert_eq!(v, vec![0.1, 0.2, 0.3, 1.0, 2.0, 3.0]);
         let (ty, _, b) = array(&xml, "material_id");
         assert_eq!(ty, "Int32");

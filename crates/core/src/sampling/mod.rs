@@ -59,14 +59,22 @@ pub fn lattice_points(
 }
 
 /// Number of lattice points inside `shape`, without storing them.
-pub fn count_lattice_points(shape: &Shape, origin: [f64; 3], dx: f64, particles_per_cell: [usize; 3]) -> u64 {
+pub fn count_lattice_points(
+    shape: &Shape,
+    origin: [f64; 3],
+    dx: f64,
+    particles_per_cell: [usize; 3],
+) -> u64 {
     let Some((lo, hi)) = shape.bounding_box() else {
         return 0;
     };
     let h: [f64; 3] = std::array::from_fn(|d| dx / particles_per_cell[d] as f64);
     let r: [_; 3] = std::array::from_fn(|d| index_range(origin[d], h[d], lo[d], hi[d]));
     if matches!(shape, Shape::Box { .. }) {
-        return r.iter().map(|r| (r.end() - r.start() + 1).max(0) as u64).product();
+        return r
+            .iter()
+            .map(|r| (r.end() - r.start() + 1).max(0) as u64)
+            .product();
     }
     let mut n = 0;
     for i in r[0].clone() {
@@ -111,7 +119,10 @@ mod tests {
         let dx = 1.0 / 64.0;
         let small = lattice_points(&cube(0.4, 0.6), [0.0; 3], dx, [2; 3]);
         assert_eq!(small.len(), 26usize.pow(3));
-        assert_eq!(count_lattice_points(&cube(0.4, 0.6), [0.0; 3], dx, [2; 3]), 26u64.pow(3));
+        assert_eq!(
+            count_lattice_points(&cube(0.4, 0.6), [0.0; 3], dx, [2; 3]),
+            26u64.pow(3)
+        );
         let big = lattice_points(&cube(0.3, 0.7), [0.0; 3], dx, [2; 3]);
         assert_eq!(big.len(), 52usize.pow(3));
         // First coordinate (i + 0.5) h with i = ceil(0.4·128 − 0.5) = 51.

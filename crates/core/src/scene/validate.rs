@@ -297,7 +297,12 @@ fn mpm(ctx: &Ctx, m: &raw::RawMpm) -> Result<MpmSettings, SceneError> {
         Some(t) => {
             let x = ctx.positive(t, "mpm.wall_thickness", "m")?;
             if (x / dx).round() < 1.0 {
-                return ctx.invalid(t.span(), "mpm.wall_thickness", format!("{x} is less than half a cell (dx = {dx})"), "a thickness of at least dx / 2, m");
+                return ctx.invalid(
+                    t.span(),
+                    "mpm.wall_thickness",
+                    format!("{x} is less than half a cell (dx = {dx})"),
+                    "a thickness of at least dx / 2, m",
+                );
             }
             x
         }
@@ -658,7 +663,12 @@ fn collider(ctx: &Ctx, c: &raw::RawCollider) -> Result<ColliderSpec, SceneError>
     let name = check_name(ctx, &c.name, "collider.name")?;
     let fields = c.shape_fields();
     if *fields.shape.get_ref() == ShapeKind::Torus {
-        return ctx.invalid(fields.shape.span(), "collider.shape", "is \"torus\", which colliders do not support", "\"box\", \"sphere\", \"cylinder\" or \"half-space\"");
+        return ctx.invalid(
+            fields.shape.span(),
+            "collider.shape",
+            "is \"torus\", which colliders do not support",
+            "\"box\", \"sphere\", \"cylinder\" or \"half-space\"",
+        );
     }
     let shape = shape(ctx, &fields, "collider", true)?;
     let kind = c
