@@ -2,23 +2,16 @@
 //! the scene's plugins) and the solver the scene asks for.
 
 use deform_core::material::MaterialRegistry;
-use deform_core::scene::{MaterialSource, Scene, SolverKind};
+use deform_core::scene::{Scene, SolverKind};
 use deform_core::solver::Solver;
 
 use crate::CliError;
 
-/// The built-in models, plus the scene's plugins when plugin loading is available.
+/// The built-in models, plus the scene's plugins (`plugin = "path"`, or a `model` found
+/// on `DEFORM_PLUGIN_PATH`).
 pub fn registry(scene: &Scene) -> Result<MaterialRegistry, CliError> {
-    let registry = deform_materials::registry();
-    for m in &scene.materials {
-        if let MaterialSource::Plugin { path, .. } = &m.source {
-            return Err(CliError::input(format!(
-                "material `{}`: plugin {} cannot be loaded: this build has no plugin loader yet",
-                m.name,
-                path.display()
-            )));
-        }
-    }
+    let mut registry = deform_materials::registry();
+    scene.load_plugins(&mut registry).map_err(CliError::input)?;
     Ok(registry)
 }
 
