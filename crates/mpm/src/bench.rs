@@ -87,6 +87,8 @@ pub struct BenchResult {
     pub seconds: f64,
     /// seconds / (steps × particles), ns.
     pub ns_per_particle_step: f64,
+    /// ns per particle-step by phase: bin, p2g, grid update, g2p, plastic.
+    pub phases_ns: [f64; 5],
 }
 
 fn run<T: Real>(
@@ -99,13 +101,17 @@ fn run<T: Real>(
     for _ in 0..warmup {
         s.step(BENCH_DT).map_err(|e| e.to_string())?;
     }
+    s.reset_phase_times();
     let t0 = Instant::now();
     for _ in 0..steps {
         s.step(BENCH_DT).map_err(|e| e.to_string())?;
     }
     let seconds = t0.elapsed().as_secs_f64();
     let particles = s.particle_count();
+    let pt = s.phase_times();
+    let per = |x: f64| x * 1e9 / (steps.max(1) as f64 * particles as f64);
     Ok(BenchResult {
+        phases_ns: [per(pt.bin), per(pt.p2g), per(pt.grid_update), per(pt.g2p), per(pt.plastic)],
         particles,
         steps,
         seconds,

@@ -63,4 +63,4 @@ pub use deform_core::collider::{Boundary, Collider, Keyframe, Motion, Pose, Shap
 pub use error::MpmError;
 pub use params::{Body, Kernel, MaterialGroup, MpmParams, Probe, Transfer, Volume, Wall};
 pub use particles::Particles;
-pub use solver::MpmSolver;
+pub use solver::{MpmSolver, PhaseTimes};

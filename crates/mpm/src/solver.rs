@@ -51,6 +51,25 @@ pub struct MpmSolver<T: Real> {
     c_wave: f64,
     flowed: usize,
     pool: Option<Arc<rayon::ThreadPool>>,
+    timings: PhaseTimes,
+}
+
+/// Cumulative wall-clock seconds spent in each phase of the step since construction
+/// (or the last [`MpmSolver::reset_phase_times`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhaseTimes {
+    /// Binning (block map, counting sort, colours, grid clear) and the periodic re-order.
+    pub bin: f64,
+    /// P2G including the stress evaluation.
+    pub p2g: f64,
+    /// Grid update with walls and colliders.
+    pub grid_update: f64,
+    /// G2P with the F update and the state checks.
+    pub g2p: f64,
+    /// Plastic return.
+    pub plastic: f64,
+    /// Steps timed.
+    pub steps: u64,
 }
 
 fn bad_param(name: &'static str, why: impl Into<String>) -> MpmError {
@@ -306,6 +325,7 @@ impl<T: Real> MpmSolver<T> {
             c_wave,
             flowed: 0,
             pool,
+            timings: PhaseTimes::default(),
         })
     }
 
@@ -365,6 +385,16 @@ impl<T: Real> MpmSolver<T> {
         self.flowed
     }
 
+    /// Cumulative time per phase (see [`PhaseTimes`]).
+    pub fn phase_times(&self) -> PhaseTimes {
+        self.timings
+    }
+
+    /// Zeroes the phase timers.
+    pub fn reset_phase_times(&mut self) {
+        self.timings = PhaseTimes::default();
+    }
+
     /// The largest P-wave speed of the materials in use, m/s.
     pub fn wave_speed(&self) -> f64 {
         self.c_wave
@@ -390,15 +420,26 @@ impl<T: Real> MpmSolver<T> {
         for pr in &mut self.probes {
             pr.momentum_before = probe_momentum(&self.parts, &pr.ids);
         }
-        self.grid
-            .bin::<K>(&self.parts.x, &origin, ctx.inv_dx, AUX > 0);
+        let clock = std::time::Instant::now();
+        let mut lap = {
+            let mut last = clock;
+            move || {
+                let now = std::time::Instant::now();
+                let d = (now - last).as_secs_f64();
+                last = now;
+                d
+            }
+        };
+        self.grid.bin::<K>(&self.parts.x, &origin, ctx.inv_dx, AUX > 0);
         if self.steps % p.sort_every as u64 == 0 {
             self.parts.permute(&self.grid.order);
             for (k, o) in self.grid.order.iter_mut().enumerate() {
                 *o = k as u32;
             }
         }
+        self.timings.bin += lap();
         p2g::<T, K, AUX>(&mut self.grid, &self.parts, &self.materials, &ctx);
+        self.timings.p2g += lap();
         let t_end = self.time + dt;
         self.collider_states.clear();
         self.collider_states
@@ -420,6 +461,7 @@ impl<T: Real> MpmSolver<T> {
             p.dx,
             &mut self.partials,
         );
+        self.timings.grid_update += lap();
         let nc = self.colliders.len() + 1;
         let mut sums = [[0.0f64; 6]; 1];
         for (ci, w) in self
@@ -447,6 +489,7 @@ impl<T: Real> MpmSolver<T> {
             hi: Vec3::from(p.domain_max).map(T::lit),
         };
         let res = g2p::<T, K, AUX>(&self.grid, &mut self.parts, &setup);
+        self.timings.g2p += lap();
         self.flowed = if self.any_plastic {
             let parts = &mut self.parts;
             plastic_pass(
@@ -459,6 +502,8 @@ impl<T: Real> MpmSolver<T> {
         } else {
             0
         };
+        self.timings.plastic += lap();
+        self.timings.steps += 1;
         self.time = t_end;
         self.steps += 1;
         self.vmax = res.vmax.to_f64();
