@@ -111,7 +111,13 @@ fn run<T: Real>(
     let pt = s.phase_times();
     let per = |x: f64| x * 1e9 / (steps.max(1) as f64 * particles as f64);
     Ok(BenchResult {
-        phases_ns: [per(pt.bin), per(pt.p2g), per(pt.grid_update), per(pt.g2p), per(pt.plastic)],
+        phases_ns: [
+            per(pt.bin),
+            per(pt.p2g),
+            per(pt.grid_update),
+            per(pt.g2p),
+            per(pt.plastic),
+        ],
         particles,
         steps,
         seconds,

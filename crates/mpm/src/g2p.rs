@@ -138,9 +138,12 @@ fn update_one<T: Real, K: Stencil, const AUX: usize>(
     let lb: [usize; 3] = std::array::from_fn(|d| (st.base[d] - origin_node[d]) as usize);
     let off: [[T; 4]; 3] =
         std::array::from_fn(|d| std::array::from_fn(|i| (T::lit(i as f64) - st.frac[d]) * ctx.dx));
-    let mut vp = Vec3::<T>::zeros();
-    let mut dvp = Vec3::<T>::zeros();
-    let mut b = Mat3::<T>::zeros();
+    // [T; 4] lanes (lane 0 holds the node mass and is ignored) so the loop vectorises.
+    let mut vp = [T::zero(); 4];
+    let mut dv = [T::zero(); 4];
+    let mut b0 = [T::zero(); 4];
+    let mut b1 = [T::zero(); 4];
+    let mut b2 = [T::zero(); 4];
     for i in 0..K::N {
         let wi = st.w[0][i];
         for j in 0..K::N {
@@ -149,22 +152,28 @@ fn update_one<T: Real, K: Stencil, const AUX: usize>(
                 let wt = wij * st.w[2][k];
                 let li = local_index(lb[0] + i, lb[1] + j, lb[2] + k);
                 let n = &local[li];
-                let wv = Vec3::new(n[1], n[2], n[3]) * wt;
-                vp += wv;
-                let mut col0 = b.column_mut(0);
-                col0 += wv * off[0][i];
-                let mut col1 = b.column_mut(1);
-                col1 += wv * off[1][j];
-                let mut col2 = b.column_mut(2);
-                col2 += wv * off[2][k];
+                for q in 0..4 {
+                    let wv = wt * n[q];
+                    vp[q] += wv;
+                    b0[q] += wv * off[0][i];
+                    b1[q] += wv * off[1][j];
+                    b2[q] += wv * off[2][k];
+                }
                 if AUX > 0 {
                     if let Some(a) = local_aux.get(li) {
-                        dvp += Vec3::new(a[1], a[2], a[3]) * wt;
+                        for q in 0..4 {
+                            dv[q] += wt * a[q];
+                        }
                     }
                 }
             }
         }
     }
+    let vp = Vec3::new(vp[1], vp[2], vp[3]);
+    let dvp = Vec3::new(dv[1], dv[2], dv[3]);
+    let b = Mat3::new(
+        b0[1], b1[1], b2[1], b0[2], b1[2], b2[2], b0[3], b1[3], b2[3],
+    );
     let cn = b * ctx.d_inv;
     if AUX > 0 {
         let r = s.flip_ratio;
@@ -175,11 +184,10 @@ fn update_one<T: Real, K: Stencil, const AUX: usize>(
     *x += vp * ctx.dt;
     *c = cn;
     *f = (Mat3::identity() + cn * ctx.dt) * *f;
-    let finite = x
-        .iter()
-        .chain(v.iter())
-        .chain(f.iter())
-        .all(|q| q.is_finite());
+    // NaN and ±∞ propagate through a sum; a finite sum means all entries are finite
+    // (an overflowing sum of finite entries is flagged too, and rightly so).
+    let sum = x.x + x.y + x.z + v.x + v.y + v.z + f.iter().fold(T::zero(), |a, &q| a + q);
+    let finite = sum.is_finite();
     let inside = (0..3).all(|d| x[d] >= s.lo[d] && x[d] <= s.hi[d]);
     finite && inside && (invertible || f.determinant() > T::zero())
 }

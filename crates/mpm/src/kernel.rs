@@ -18,6 +18,19 @@ pub(crate) trait Stencil: Copy + Send + Sync + 'static {
     fn weights<T: Real>(frac: T) -> [T; 4];
 }
 
+/// ⌊f⌋ as an integer without a libm call (the portable x86-64 target has no
+/// `roundsd`): truncate, then step down for negative non-integers. `f` is a grid
+/// coordinate, far inside the i32 range (positions are checked to stay in the domain).
+#[inline(always)]
+pub(crate) fn floor_i32<T: Real>(f: T) -> i32 {
+    let t = f.to_f64() as i32;
+    if T::lit(t as f64) > f {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// Quadratic B-spline, support 3 nodes, D = dx²/4.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Quadratic;
@@ -31,7 +44,7 @@ impl Stencil for Quadratic {
     const D_INV_DX2: f64 = 4.0;
     #[inline(always)]
     fn base<T: Real>(f: T) -> i32 {
-        (f - T::lit(0.5)).floor().to_f64() as i32
+        floor_i32(f - T::lit(0.5))
     }
     #[inline(always)]
     fn weights<T: Real>(fr: T) -> [T; 4] {
@@ -49,7 +62,7 @@ impl Stencil for Cubic {
     const D_INV_DX2: f64 = 3.0;
     #[inline(always)]
     fn base<T: Real>(f: T) -> i32 {
-        f.floor().to_f64() as i32 - 1
+        floor_i32(f) - 1
     }
     #[inline(always)]
     fn weights<T: Real>(fr: T) -> [T; 4] {

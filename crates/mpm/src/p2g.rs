@@ -163,35 +163,35 @@ fn scatter_one<T: Real, K: Stencil, const AUX: usize>(
     } else {
         parts.c[p] * m + stress
     };
+    // Lane 0 carries the mass, lanes 1..4 the momentum: [T; 4] lanes vectorise.
+    let lanes = |v: Vec3<T>| [T::zero(), v.x, v.y, v.z];
     let off = |d: usize, i: usize| (T::lit(i as f64) - st.frac[d]) * ctx.dx;
-    let ax: [[Vec3<T>; 4]; 3] =
-        std::array::from_fn(|d| std::array::from_fn(|i| a.column(d) * off(d, i)));
-    let sx: [[Vec3<T>; 4]; 3] = if AUX > 0 {
-        std::array::from_fn(|d| std::array::from_fn(|i| stress.column(d) * off(d, i)))
+    let ax: [[[T; 4]; 4]; 3] =
+        std::array::from_fn(|d| std::array::from_fn(|i| lanes(a.column(d) * off(d, i))));
+    let sx: [[[T; 4]; 4]; 3] = if AUX > 0 {
+        std::array::from_fn(|d| std::array::from_fn(|i| lanes(stress.column(d) * off(d, i))))
     } else {
-        [[Vec3::zeros(); 4]; 3]
+        [[[T::zero(); 4]; 4]; 3]
     };
+    let mv = [m, mv.x, mv.y, mv.z];
     for i in 0..K::N {
         let wi = st.w[0][i];
-        let mi = mv + ax[0][i];
+        let mi: [T; 4] = std::array::from_fn(|q| mv[q] + ax[0][i][q]);
         for j in 0..K::N {
             let wij = wi * st.w[1][j];
-            let mij = mi + ax[1][j];
+            let mij: [T; 4] = std::array::from_fn(|q| mi[q] + ax[1][j][q]);
             for k in 0..K::N {
                 let wt = wij * st.w[2][k];
-                let mom = mij + ax[2][k];
                 let li = local_index(lb[0] + i, lb[1] + j, lb[2] + k);
                 let node = &mut local[li];
-                node[0] += wt * m;
-                node[1] += wt * mom.x;
-                node[2] += wt * mom.y;
-                node[3] += wt * mom.z;
+                for q in 0..4 {
+                    node[q] += wt * (mij[q] + ax[2][k][q]);
+                }
                 if AUX > 0 {
-                    let f = sx[0][i] + sx[1][j] + sx[2][k];
                     if let Some(n) = local_aux.get_mut(li) {
-                        n[1] += wt * f.x;
-                        n[2] += wt * f.y;
-                        n[3] += wt * f.z;
+                        for q in 1..4 {
+                            n[q] += wt * (sx[0][i][q] + sx[1][j][q] + sx[2][k][q]);
+                        }
                     }
                 }
             }

@@ -430,7 +430,8 @@ impl<T: Real> MpmSolver<T> {
                 d
             }
         };
-        self.grid.bin::<K>(&self.parts.x, &origin, ctx.inv_dx, AUX > 0);
+        self.grid
+            .bin::<K>(&self.parts.x, &origin, ctx.inv_dx, AUX > 0);
         if self.steps % p.sort_every as u64 == 0 {
             self.parts.permute(&self.grid.order);
             for (k, o) in self.grid.order.iter_mut().enumerate() {
@@ -541,6 +542,17 @@ impl<T: Real> MpmSolver<T> {
                 particle,
                 material,
                 jacobian: j.to_f64(),
+                position,
+            };
+        }
+        let inside = (0..3).all(|d| {
+            position[d] >= self.params.domain_min[d] && position[d] <= self.params.domain_max[d]
+        });
+        if inside {
+            // The G2P check's sum overflowed although each entry is finite.
+            return StepError::NonFinite {
+                particle,
+                material,
                 position,
             };
         }

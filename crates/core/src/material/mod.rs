@@ -155,6 +155,17 @@ pub trait Material<T: Real>: Send + Sync {
         }
     }
 
+    /// Kirchhoff stress τ = P Fᵀ for a batch, Pa (what MLS-MPM scatters). The default
+    /// calls [`Material::first_piola_batch`] and multiplies by Fᵀ; laws with a cheaper
+    /// closed form for τ override it.
+    fn kirchhoff_batch(&self, f: &[Mat3<T>], out: &mut [Mat3<T>]) {
+        debug_assert_eq!(f.len(), out.len());
+        self.first_piola_batch(f, out);
+        for (o, fi) in out.iter_mut().zip(f) {
+            *o *= fi.transpose();
+        }
+    }
+
     /// dP for a batch.
     fn first_piola_differential_batch(&self, f: &[Mat3<T>], df: &[Mat3<T>], out: &mut [Mat3<T>]) {
         debug_assert_eq!(f.len(), out.len());

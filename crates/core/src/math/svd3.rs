@@ -126,6 +126,57 @@ pub fn svd3<T: Real>(a: &Mat3<T>) -> Svd3<T> {
     }
 }
 
+/// The rotation R of the polar decomposition A = R S (S symmetric positive definite)
+/// for `det A > 0`, by Newton's iteration X ← ½ (X + X⁻ᵀ) (Higham 1986, "Computing the
+/// polar decomposition — with applications", §3), which converges quadratically and
+/// costs one 3×3 cofactor matrix per iteration. For det A ≤ 0, a nearly singular A, or
+/// no convergence within 12 iterations it returns the rotation-variant SVD's U Vᵀ
+/// ([`svd3`]), so the result is always the same rotation as `svd3(a).rotation()` up
+/// to round-off.
+pub fn polar_rotation<T: Real>(a: &Mat3<T>) -> Mat3<T> {
+    let scale = a.abs().max();
+    let det_a = a.determinant();
+    let well_conditioned = scale > T::zero() && det_a > T::lit(1e-3) * scale * scale * scale;
+    if !well_conditioned {
+        return svd3(a).rotation();
+    }
+    let stop = (T::eps() * T::lit(16.0)).sqrt();
+    let mut x = *a / scale;
+    for _ in 0..12 {
+        let c = cofactor(&x);
+        let det = x[(0, 0)] * c[(0, 0)] + x[(0, 1)] * c[(0, 1)] + x[(0, 2)] * c[(0, 2)];
+        let positive = det > T::zero();
+        if !positive {
+            break;
+        }
+        let next = (x + c / det) * T::lit(0.5);
+        let delta = (next - x).abs().max();
+        x = next;
+        // Quadratic convergence: the error of `next` is of order δ², so δ ≤ √tol
+        // means `next` is converged to round-off.
+        if delta <= stop {
+            return x;
+        }
+    }
+    svd3(a).rotation()
+}
+
+/// Cofactor matrix cof X = det(X) X⁻ᵀ.
+#[inline(always)]
+fn cofactor<T: Real>(f: &Mat3<T>) -> Mat3<T> {
+    Mat3::new(
+        f[(1, 1)] * f[(2, 2)] - f[(1, 2)] * f[(2, 1)],
+        f[(1, 2)] * f[(2, 0)] - f[(1, 0)] * f[(2, 2)],
+        f[(1, 0)] * f[(2, 1)] - f[(1, 1)] * f[(2, 0)],
+        f[(0, 2)] * f[(2, 1)] - f[(0, 1)] * f[(2, 2)],
+        f[(0, 0)] * f[(2, 2)] - f[(0, 2)] * f[(2, 0)],
+        f[(0, 1)] * f[(2, 0)] - f[(0, 0)] * f[(2, 1)],
+        f[(0, 1)] * f[(1, 2)] - f[(0, 2)] * f[(1, 1)],
+        f[(0, 2)] * f[(1, 0)] - f[(0, 0)] * f[(1, 2)],
+        f[(0, 0)] * f[(1, 1)] - f[(0, 1)] * f[(1, 0)],
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -186,5 +237,24 @@ mod tests {
             let s32 = svd3(&a.map(|x| x as f32));
             assert!((s32.sigma.map(|x| x as f64) - s64.sigma).norm() < 1e-5 * a.norm());
         }
+    }
+
+    #[test]
+    fn polar_rotation_matches_the_svd() {
+        let mut seed = 5;
+        for k in 0..3000 {
+            // near-rotations, strong stretches, inverted and singular ones
+            let scale = [0.05, 0.5, 2.0][k % 3];
+            let a = Mat3::identity() + rand_mat(&mut seed, scale);
+            let r = polar_rotation(&a);
+            let r_svd = svd3(&a).rotation();
+            assert!((r - r_svd).norm() < 1e-10, "{a}: {r} vs {r_svd}");
+            assert!((r.transpose() * r - Mat3::identity()).norm() < 1e-12);
+            let r32 = polar_rotation(&a.map(|x| x as f32));
+            assert!((r32.map(|x| x as f64) - r_svd).norm() < 2e-4, "f32 at {a}");
+        }
+        assert_eq!(polar_rotation(&Mat3::<f64>::identity()), Mat3::identity());
+        let r = polar_rotation(&Mat3::<f64>::zeros());
+        assert!(r.iter().all(|x| x.is_finite()));
     }
 }

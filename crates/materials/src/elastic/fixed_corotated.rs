@@ -9,7 +9,7 @@
 use std::sync::Arc;
 
 use deform_core::material::{isotropic, lame_from_params, MaterialError, MaterialInfo, Params};
-use deform_core::math::{svd3, Mat3, Real, Vec3};
+use deform_core::math::{polar_rotation, svd3, Mat3, Real, Vec3};
 use deform_core::Material;
 
 /// Name users type.
@@ -101,6 +101,22 @@ impl<T: Real> Material<T> for FixedCorotated<T> {
     }
     fn invertible(&self) -> bool {
         true
+    }
+    /// τ = 2μ (F − R) Fᵀ + λ J (J − 1) I, with R from the Newton polar iteration
+    /// ([`polar_rotation`], the SVD for J ≤ 0).
+    fn kirchhoff_batch(&self, f: &[Mat3<T>], out: &mut [Mat3<T>]) {
+        debug_assert_eq!(f.len(), out.len());
+        let two_mu = T::lit(2.0) * self.mu;
+        for (o, fi) in out.iter_mut().zip(f) {
+            let r = polar_rotation(fi);
+            let j = fi.determinant();
+            let mut tau = (fi - r) * fi.transpose() * two_mu;
+            let vol = self.lambda * j * (j - T::one());
+            tau[(0, 0)] += vol;
+            tau[(1, 1)] += vol;
+            tau[(2, 2)] += vol;
+            *o = tau;
+        }
     }
 }
 
