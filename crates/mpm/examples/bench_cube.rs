@@ -29,12 +29,11 @@ fn main() {
     let cpu0 = cpu_seconds();
     let res = bench_cube_timed(variant, precision, warmup, steps, Some(threads));
     let cpu = cpu_seconds() - cpu0;
-    match res {
-        Ok(r) => println!(
+    if let Ok(r) = &res {
+        println!(
             "cpu seconds (setup + warm-up + timed, all threads) {cpu:.2}; cpu ns per timed particle-step ≈ {:.1}",
             cpu * 1e9 / ((r.steps + warmup) as f64 * r.particles as f64)
-        ),
-        Err(_) => {}
+        );
     }
     match res {
         Ok(r) => println!(
