@@ -632,3 +632,48 @@ fn search_path_child() {
         "{e}"
     );
 }
+
+/// A solver cannot tell a plugin from a linked law: the same MPM run (a pre-stretched,
+/// spinning Mooney–Rivlin cube under gravity, 60 steps) with the law loaded from the
+/// cdylib and with the statically linked crate gives bit-identical particle states.
+#[test]
+fn an_mpm_run_with_the_dynamic_plugin_equals_the_static_one() {
+    use deform_core::solver::{FrameData, Solver};
+    use deform_mpm::{Body, MaterialGroup, MpmParams, MpmSolver, Volume};
+    let run = |law: Arc<dyn Material<f64>>| {
+        let params = MpmParams::new([0.0; 3], [1.0; 3], 1.0 / 32.0);
+        let h = 1.0 / 64.0;
+        let positions: Vec<[f64; 3]> = (0..10 * 10 * 10)
+            .map(|i| {
+                [
+                    0.42 + h * (i % 10) as f64,
+                    0.42 + h * (i / 10 % 10) as f64,
+                    0.42 + h * (i / 100) as f64,
+                ]
+            })
+            .collect();
+        let mut body =
+            Body::new(0, positions, Volume::Uniform(h * h * h)).with_velocity([0.3, -0.5, 0.0]);
+        body.angular_velocity = [0.0, 0.0, 4.0];
+        body.deformation_gradient = [[1.1, 0.02, 0.0], [0.0, 0.95, 0.0], [0.0, 0.0, 0.97]];
+        let materials = vec![MaterialGroup {
+            name: "rubber".into(),
+            law,
+            density: 1100.0,
+        }];
+        let mut solver = MpmSolver::new(params, materials, vec![body], vec![], vec![]).unwrap();
+        for _ in 0..60 {
+            let dt = 0.5 * solver.stable_dt();
+            solver.step(dt).unwrap();
+        }
+        let mut frame = FrameData::default();
+        solver.frame(&mut frame);
+        (frame, solver.diagnostics())
+    };
+    let m = "mooney-rivlin";
+    let (fd, dd) = run(dynamic(m).0);
+    let (fs, ds) = run(linked(m));
+    assert!(dd.elastic_energy > 0.0, "the law was exercised");
+    assert_eq!(fd, fs, "particle states differ");
+    assert_eq!(dd, ds, "diagnostics differ");
+}
