@@ -1,0 +1,116 @@
+//! Boundary conditions and observers by region of the rest configuration: fixed
+//! particles, prescribed motion, loads with a release time, probes, and kinematic plane
+//! colliders.
+
+use deform_core::Vec3;
+
+/// A set of particles chosen by their rest positions.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Region {
+    /// Every particle.
+    All,
+    /// Particles with min ≤ X ≤ max componentwise (m; a small tolerance of 1e−9 of the
+    /// box size keeps lattice points that sit on a face).
+    Box {
+        /// Lower corner, m.
+        min: [f64; 3],
+        /// Upper corner, m.
+        max: [f64; 3],
+    },
+    /// Particles within `radius` (m) of `center` (m).
+    Sphere {
+        /// Centre, m.
+        center: [f64; 3],
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+impl Region {
+    /// Whether rest position `x` is inside.
+    pub fn contains(&self, x: &Vec3<f64>) -> bool {
+        match self {
+            Region::All => true,
+            Region::Box { min, max } => (0..3).all(|d| {
+                let tol = 1e-9 * (max[d] - min[d]).abs().max(1e-3);
+                x[d] >= min[d] - tol && x[d] <= max[d] + tol
+            }),
+            Region::Sphere { center, radius } => {
+                (x - Vec3::new(center[0], center[1], center[2])).norm() <= radius * (1.0 + 1e-9)
+            }
+        }
+    }
+
+    /// Indices of the rest positions inside.
+    pub fn select(&self, x0: &[Vec3<f64>]) -> Vec<usize> {
+        (0..x0.len()).filter(|&i| self.contains(&x0[i])).collect()
+    }
+}
+
+/// Prescribed motion of a region: its particles move with `velocity` (m/s) from `start`
+/// to `stop` (s) and are held in place otherwise (a kinematic region).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prescribed {
+    /// The region.
+    pub region: Region,
+    /// Velocity while moving, m/s.
+    pub velocity: [f64; 3],
+    /// Start time, s.
+    pub start: f64,
+    /// Stop time, s.
+    pub stop: f64,
+}
+
+/// A total force on a region, shared among its particles in proportion to their volume,
+/// applied until `release_time` (s) and zero afterwards.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Load {
+    /// The region.
+    pub region: Region,
+    /// Total force, N.
+    pub force: [f64; 3],
+    /// Time at which the load is removed, s (∞: never).
+    pub release_time: f64,
+}
+
+/// A named region whose mean position, velocity and total force are reported.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Probe {
+    /// Name (as the scene gives it).
+    pub name: String,
+    /// The region.
+    pub region: Region,
+}
+
+/// How a collider acts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Contact {
+    /// Penetrating particles are put back on the surface and their normal velocity
+    /// relative to the collider removed (explicit integration).
+    #[default]
+    Projection,
+    /// A stiff normal spring k (N/m per unit volume fraction) pushes penetrating
+    /// particles out; it is part of the incremental potential of implicit steps.
+    Penalty,
+}
+
+/// A kinematic half-space {x : (x − p(t))·n ≥ 0} that keeps particles on its positive
+/// side; p(t) = point + velocity t. Frictionless (slip) or sticky.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlaneCollider {
+    /// Name (scene order is kept).
+    pub name: String,
+    /// A point on the plane at t = 0, m.
+    pub point: [f64; 3],
+    /// Normal pointing into the allowed side (normalised on use).
+    pub normal: [f64; 3],
+    /// Velocity of the plane, m/s.
+    pub velocity: [f64; 3],
+    /// Whether contact removes the tangential relative velocity too (no slip).
+    pub sticky: bool,
+    /// Projection or penalty.
+    pub contact: Contact,
+    /// Penalty stiffness per particle, N/m (penalty contact only; 0: chosen from the
+    /// material modulus and spacing).
+    pub stiffness: f64,
+}

@@ -1,0 +1,241 @@
+//! The elastic energy E = Σ_i V_i Ψ(Fe_i) + E_hg and its exact negative gradient, the
+//! internal forces, in two parallel gathers (no atomics, deterministic).
+//!
+//! Pass 1 (per particle i): F_i from the corrected gradients, Fe_i = F_i Fp_i⁻¹, the
+//! hourglass moment Q_i; then per material group one batched call P_i = P(Fe_i); then the
+//! stress term S_i = V_i P_i Fp_i⁻ᵀ + Q_i.
+//! Pass 2 (per particle k): with E depending on x through the F_i only,
+//!
+//! −f_k = ∂E/∂x_k = −S_k c_k + Σ_{i: k ∈ N(i)} S_i b_ik + Σ_j h_kj − Σ_{i: k ∈ N(i)} h_ik,
+//!
+//! (h_ij = w_ij ε_ij the hourglass pair terms, see [`crate::kugelstadt2021_hourglass`]),
+//! which is the chain rule of ∂(V_i Ψ(F_i Fp_i⁻¹))/∂x = V_i P Fp⁻ᵀ : ∂F_i/∂x.
+
+use std::ops::Range;
+use std::sync::Arc;
+
+use deform_core::{Mat3, Material, PlasticState, Vec3};
+use rayon::prelude::*;
+
+use crate::corrected_gradient::CorrectedGradients;
+use crate::kugelstadt2021_hourglass::error_vector;
+use crate::neighbours::NeighbourLists;
+
+const CHUNK: usize = 256;
+
+/// Particles that share one material (contiguous).
+#[derive(Clone)]
+pub struct Group {
+    /// Particle range.
+    pub range: Range<usize>,
+    /// The law.
+    pub material: Arc<dyn Material<f64>>,
+    /// Material name (for errors).
+    pub name: String,
+    /// Index of the material in the scene's list.
+    pub material_id: u32,
+    /// Whether the law has a plastic return (cached).
+    pub plastic: bool,
+}
+
+/// The constant part of the model: rest state, neighbours, gradients, weights.
+#[derive(Clone)]
+pub struct Model {
+    /// Rest positions, m.
+    pub x0: Vec<Vec3<f64>>,
+    /// Rest volumes, m³.
+    pub vol: Vec<f64>,
+    /// Masses, kg.
+    pub mass: Vec<f64>,
+    /// Neighbour lists.
+    pub nl: NeighbourLists,
+    /// Corrected gradients.
+    pub cg: CorrectedGradients,
+    /// Hourglass pair weights w_ij, N/m (all zero when the control is off).
+    pub hg: Vec<f64>,
+    /// Whether any hourglass weight is non-zero.
+    pub hg_on: bool,
+    /// Material groups.
+    pub groups: Vec<Group>,
+}
+
+/// Per-particle fields of one evaluation, reused between steps.
+#[derive(Clone, Debug, Default)]
+pub struct Fields {
+    /// Total deformation gradient F_i.
+    pub f: Vec<Mat3<f64>>,
+    /// Elastic part Fe_i = F_i Fp_i⁻¹.
+    pub fe: Vec<Mat3<f64>>,
+    /// First Piola stress P(Fe_i), Pa.
+    pub p: Vec<Mat3<f64>>,
+    /// Stress term S_i = V_i P_i Fp⁻ᵀ + Q_i, N m.
+    pub s: Vec<Mat3<f64>>,
+    /// Internal force, N.
+    pub force: Vec<Vec3<f64>>,
+}
+
+impl Fields {
+    /// Sized for `n` particles.
+    pub fn new(n: usize) -> Self {
+        Self {
+            f: vec![Mat3::identity(); n],
+            fe: vec![Mat3::identity(); n],
+            p: vec![Mat3::zeros(); n],
+            s: vec![Mat3::zeros(); n],
+            force: vec![Vec3::zeros(); n],
+        }
+    }
+}
+
+/// Plastic data per particle: Fp⁻¹ and the material's state.
+#[derive(Clone, Debug, Default)]
+pub struct Plastic {
+    /// Fp⁻¹ per particle (identity for elastic particles).
+    pub fp_inv: Vec<Mat3<f64>>,
+    /// Plastic state per particle.
+    pub state: Vec<PlasticState<f64>>,
+}
+
+impl Model {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x0.len()
+    }
+
+    /// Whether the model has no particle.
+    pub fn is_empty(&self) -> bool {
+        self.x0.is_empty()
+    }
+
+    /// Pass 1: F, Fe and (without the hourglass part) nothing else.
+    pub fn deformation(&self, x: &[Vec3<f64>], plastic: Option<&Plastic>, fields: &mut Fields) {
+        let nl = &self.nl;
+        let cg = &self.cg;
+        fields
+            .f
+            .par_iter_mut()
+            .zip(fields.fe.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (f, fe))| {
+                *f = cg.deformation_gradient(nl, x, i);
+                *fe = match plastic {
+                    Some(pl) => *f * pl.fp_inv[i],
+                    None => *f,
+                };
+            });
+    }
+
+    /// The plastic return on every plastic group, updating Fe and Fp⁻¹ = F⁻¹ Fe.
+    /// Returns the number of particles that flowed.
+    pub fn plastic_return(&self, fields: &mut Fields, plastic: &mut Plastic) -> usize {
+        let mut flowed = 0;
+        for g in self.groups.iter().filter(|g| g.plastic) {
+            let r = g.range.clone();
+            let mat = &g.material;
+            flowed += fields.fe[r.clone()]
+                .par_chunks_mut(CHUNK)
+                .zip(plastic.state[r.clone()].par_chunks_mut(CHUNK))
+                .map(|(fe, st)| mat.plastic_return_batch(fe, st))
+                .sum::<usize>();
+            fields.f[r.clone()]
+                .par_iter()
+                .zip(fields.fe[r.clone()].par_iter())
+                .zip(plastic.fp_inv[r].par_iter_mut())
+                .for_each(|((f, fe), fpi)| {
+                    if let Some(finv) = f.try_inverse() {
+                        let cand = finv * fe;
+                        if cand.iter().all(|v| v.is_finite()) {
+                            *fpi = cand;
+                        }
+                    }
+                });
+        }
+        flowed
+    }
+
+    /// Pass 1 (stress) and pass 2 (gather): internal forces into `fields.force` from the
+    /// F, Fe already in `fields` (see [`Model::deformation`]).
+    pub fn forces(&self, x: &[Vec3<f64>], plastic: Option<&Plastic>, fields: &mut Fields) {
+        for g in &self.groups {
+            let r = g.range.clone();
+            let mat = &g.material;
+            fields.fe[r.clone()]
+                .par_chunks(CHUNK)
+                .zip(fields.p[r].par_chunks_mut(CHUNK))
+                .for_each(|(fe, p)| mat.first_piola_batch(fe, p));
+        }
+        let nl = &self.nl;
+        let cg = &self.cg;
+        let hg = &self.hg;
+        let hg_on = self.hg_on;
+        let vol = &self.vol;
+        let f = &fields.f;
+        let p = &fields.p;
+        fields.s.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, s)| {
+            let mut si = p[i] * vol[i];
+            if let Some(pl) = plastic {
+                si *= pl.fp_inv[i].transpose();
+            }
+            if hg_on {
+                let xi = x[i];
+                let fi = f[i];
+                for q in nl.pairs(i) {
+                    let j = nl.index[q] as usize;
+                    let h = error_vector(&fi, &cg.xr[q], &xi, &x[j]) * hg[q];
+                    si += h * cg.xr[q].transpose();
+                }
+            }
+            *s = si;
+        });
+        let s = &fields.s;
+        fields.force.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(k, out)| {
+            let mut grad = -(s[k] * cg.c[k]);
+            for e in nl.tr_start[k]..nl.tr_start[k + 1] {
+                let q = nl.tr_pair[e] as usize;
+                let i = nl.tr_owner[e] as usize;
+                grad += s[i] * cg.b[q];
+                if hg_on {
+                    grad -= error_vector(&f[i], &cg.xr[q], &x[i], &x[k]) * hg[q];
+                }
+            }
+            if hg_on {
+                let xk = x[k];
+                for q in nl.pairs(k) {
+                    let j = nl.index[q] as usize;
+                    grad += error_vector(&f[k], &cg.xr[q], &xk, &x[j]) * hg[q];
+                }
+            }
+            *out = -grad;
+        });
+    }
+
+    /// Elastic energy Σ V_i Ψ(Fe_i) and hourglass energy, J, from the F, Fe in `fields`.
+    pub fn energy(&self, x: &[Vec3<f64>], fields: &Fields) -> (f64, f64) {
+        let mut elastic = 0.0;
+        let mut psi = Vec::new();
+        for g in &self.groups {
+            let r = g.range.clone();
+            psi.clear();
+            psi.resize(r.len(), 0.0);
+            g.material.energy_density_batch(&fields.fe[r.clone()], &mut psi);
+            elastic += psi.iter().zip(&self.vol[r]).map(|(a, v)| a * v).sum::<f64>();
+        }
+        let hourglass = if self.hg_on {
+            (0..self.len())
+                .into_par_iter()
+                .map(|i| {
+                    let mut e = 0.0;
+                    for q in self.nl.pairs(i) {
+                        let j = self.nl.index[q] as usize;
+                        e += 0.5 * self.hg[q] * error_vector(&fields.f[i], &self.cg.xr[q], &x[i], &x[j]).norm_squared();
+                    }
+                    e
+                })
+                .sum()
+        } else {
+            0.0
+        };
+        (elastic, hourglass)
+    }
+}

@@ -1,0 +1,791 @@
+//! [`SphSolver`]: the state, its construction from bodies and boundary conditions, and
+//! the [`deform_core::solver::Solver`] implementation.
+
+use std::sync::Arc;
+
+use deform_core::material::wave_speed;
+use deform_core::solver::{Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench};
+use deform_core::{Mat3, Material, PlasticState, Vec3};
+use rayon::prelude::*;
+
+use crate::boundary::{Contact, Load, PlaneCollider, Prescribed, Probe, Region};
+use crate::corrected_gradient::CorrectedGradients;
+use crate::error::SphError;
+use crate::forces::{Fields, Group, Model, Plastic};
+use crate::implicit::{ImplicitState, NewtonParams, NewtonStats};
+use crate::kernel::KernelKind;
+use crate::kugelstadt2021_hourglass::pair_weights;
+use crate::neighbours::{closest_distances, NeighbourLists, NeighbourRule};
+use crate::particles::ParticleSet;
+
+/// Time integrator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integrator {
+    /// Explicit symplectic Euler: v ← v + dt M⁻¹ f(x), x ← x + dt v (CFL-limited dt).
+    #[default]
+    SymplecticEuler,
+    /// Implicit backward Euler by Newton on the incremental potential (damps).
+    BackwardEuler,
+    /// Implicit Newmark average acceleration (β = ¼, γ = ½) by Newton on the same
+    /// potential with weight 1/(β dt²) (no numerical damping).
+    Newmark,
+    /// The source report's linearised implicit scheme (its eq. 12): backward Euler with
+    /// exactly one Newton solve per step and no line search.
+    Linearised,
+}
+
+impl Integrator {
+    /// Scene name: `symplectic-euler`, `backward-euler`, `newmark`, `linearised`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::SymplecticEuler => "symplectic-euler",
+            Integrator::BackwardEuler => "backward-euler",
+            Integrator::Newmark => "newmark",
+            Integrator::Linearised => "linearised",
+        }
+    }
+
+    /// Parses a scene name (`explicit` is an alias of `symplectic-euler`).
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "symplectic-euler" | "explicit" => Some(Integrator::SymplecticEuler),
+            "backward-euler" => Some(Integrator::BackwardEuler),
+            "newmark" => Some(Integrator::Newmark),
+            "linearised" | "linearized" => Some(Integrator::Linearised),
+            _ => None,
+        }
+    }
+
+    /// Whether the integrator solves a nonlinear system per step.
+    pub fn is_implicit(self) -> bool {
+        self != Integrator::SymplecticEuler
+    }
+}
+
+/// How the support of each particle is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Support {
+    /// A fixed radius, m.
+    Radius(f64),
+    /// A fixed radius of `k` × the median closest-neighbour distance.
+    Spacings(f64),
+    /// The source report's rule (τ = `factor` × closest distance, h = `h_factor` × farthest
+    /// neighbour), per particle.
+    Report {
+        /// 4.5 in the report.
+        factor: f64,
+        /// 1.01 in the report.
+        h_factor: f64,
+    },
+}
+
+impl Default for Support {
+    fn default() -> Self {
+        Support::Spacings(2.0)
+    }
+}
+
+/// Solver knobs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SphParams {
+    /// Smoothing kernel (default cubic spline).
+    pub kernel: KernelKind,
+    /// Support rule (default 2 spacings).
+    pub support: Support,
+    /// Hourglass weight α (dimensionless; 0 turns the control off). Default 0.1.
+    pub hourglass: f64,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Gravity, m/s².
+    pub gravity: [f64; 3],
+    /// Mass-proportional damping coefficient c (force −c m v), 1/s.
+    pub damping: f64,
+    /// CFL number of the explicit stable step: dt ≤ cfl × spacing / (c + |v|max).
+    pub cfl: f64,
+    /// Newton settings of the implicit integrators.
+    pub newton: NewtonParams,
+}
+
+impl Default for SphParams {
+    fn default() -> Self {
+        Self {
+            kernel: KernelKind::CubicSpline,
+            support: Support::default(),
+            hourglass: 0.1,
+            integrator: Integrator::SymplecticEuler,
+            gravity: [0.0; 3],
+            damping: 0.0,
+            cfl: 0.4,
+            newton: NewtonParams::default(),
+        }
+    }
+}
+
+/// One body: particles of one material.
+#[derive(Clone)]
+pub struct BodySpec {
+    /// Rest positions and volumes.
+    pub particles: ParticleSet,
+    /// The law.
+    pub material: Arc<dyn Material<f64>>,
+    /// Its name (errors, output).
+    pub material_name: String,
+    /// Index of the material in the scene's list.
+    pub material_id: u32,
+    /// Density, kg/m³.
+    pub density: f64,
+    /// Initial velocity, m/s.
+    pub velocity: [f64; 3],
+    /// Initial uniform deformation F0 about `anchor` (m): x = anchor + F0 (X − anchor)
+    /// for every particle that is not fixed.
+    pub initial_deformation: Option<([[f64; 3]; 3], [f64; 3])>,
+}
+
+/// Boundary conditions and observers.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Boundary {
+    /// Regions whose particles never move.
+    pub fixed: Vec<Region>,
+    /// Regions with prescribed motion.
+    pub prescribed: Vec<Prescribed>,
+    /// Loads.
+    pub loads: Vec<Load>,
+    /// Probes, reported in this order.
+    pub probes: Vec<Probe>,
+    /// Colliders, reported in this order.
+    pub colliders: Vec<PlaneCollider>,
+    /// An initial velocity field v_c = amplitude (X_axis / length)^power on component
+    /// `component` for non-fixed particles, added to the bodies' velocities (the bending
+    /// test of the clamped bar): (component, axis, amplitude m/s, length m, power).
+    pub velocity_profile: Option<(usize, usize, f64, f64, f64)>,
+}
+
+/// How a particle moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kinematic {
+    Free,
+    Fixed,
+    Prescribed(u32),
+}
+
+/// Counters of the last step (implicit solves).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    /// Newton statistics of the last implicit step.
+    pub newton: NewtonStats,
+    /// Total Newton iterations since the start.
+    pub total_newton_iterations: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Particles that flowed plastically in the last step.
+    pub plastic_flowed: usize,
+}
+
+/// The total-Lagrangian SPH solid solver.
+pub struct SphSolver {
+    pub(crate) params: SphParams,
+    pub(crate) model: Model,
+    pub(crate) x: Vec<Vec3<f64>>,
+    pub(crate) v: Vec<Vec3<f64>>,
+    /// Acceleration of the last step (Newmark), m/s².
+    pub(crate) a: Vec<Vec3<f64>>,
+    pub(crate) fields: Fields,
+    pub(crate) plastic: Option<Plastic>,
+    pub(crate) kin: Vec<Kinematic>,
+    pub(crate) prescribed: Vec<Prescribed>,
+    pub(crate) loads: Vec<(Vec<usize>, Vec<f64>, Load)>,
+    pub(crate) probes: Vec<(String, Vec<usize>)>,
+    pub(crate) colliders: Vec<PlaneCollider>,
+    pub(crate) collider_force: Vec<Vec3<f64>>,
+    pub(crate) f_ext: Vec<Vec3<f64>>,
+    pub(crate) time: f64,
+    /// End time of the step being taken, s.
+    pub(crate) time_next: f64,
+    pub(crate) spacing: f64,
+    pub(crate) wave_speed: f64,
+    pub(crate) forces_valid: bool,
+    pub(crate) implicit: Option<ImplicitState>,
+    pub(crate) stats: StepStats,
+}
+
+impl SphSolver {
+    /// Builds a solver. Fails on degenerate neighbourhoods, empty regions, bad params.
+    pub fn new(bodies: Vec<BodySpec>, params: SphParams, boundary: Boundary) -> Result<Self, SphError> {
+        let invalid = |name: &str, problem: String| SphError::Invalid {
+            name: name.into(),
+            problem,
+        };
+        if bodies.is_empty() {
+            return Err(invalid("bodies", "no body given".into()));
+        }
+        if !(params.hourglass >= 0.0 && params.hourglass.is_finite()) {
+            return Err(invalid("hourglass", format!("{} must be ≥ 0", params.hourglass)));
+        }
+        if !(params.damping >= 0.0 && params.damping.is_finite()) {
+            return Err(invalid("damping", format!("{} must be ≥ 0 (1/s)", params.damping)));
+        }
+        if !(params.cfl > 0.0 && params.cfl <= 1.0) {
+            return Err(invalid("cfl", format!("{} must be in (0, 1]", params.cfl)));
+        }
+        let mut x0 = Vec::new();
+        let mut vol = Vec::new();
+        let mut mass = Vec::new();
+        let mut groups = Vec::new();
+        let mut modulus = Vec::new();
+        let mut wave = 0.0f64;
+        for b in &bodies {
+            if !(b.density > 0.0 && b.density.is_finite()) {
+                return Err(invalid("density", format!("{} must be positive (kg/m³)", b.density)));
+            }
+            if b.particles.is_empty() {
+                return Err(invalid("particles", format!("body of `{}` has no particle", b.material_name)));
+            }
+            let start = x0.len();
+            x0.extend_from_slice(&b.particles.position);
+            vol.extend_from_slice(&b.particles.volume);
+            mass.extend(b.particles.volume.iter().map(|v| v * b.density));
+            let m = b.material.p_wave_modulus();
+            modulus.extend(std::iter::repeat_n(m, b.particles.len()));
+            wave = wave.max(wave_speed(b.material.as_ref(), b.density));
+            groups.push(Group {
+                range: start..x0.len(),
+                material: b.material.clone(),
+                name: b.material_name.clone(),
+                material_id: b.material_id,
+                plastic: b.material.has_plasticity(),
+            });
+        }
+        let n = x0.len();
+        let closest = closest_distances(&x0);
+        let mut sorted: Vec<f64> = closest.iter().copied().filter(|d| d.is_finite()).collect();
+        sorted.sort_by(f64::total_cmp);
+        let spacing = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
+        let min_spacing = sorted.first().copied().unwrap_or(1.0);
+        let rule = match params.support {
+            Support::Radius(h) if h > 0.0 && h.is_finite() => NeighbourRule::FixedRadius { h },
+            Support::Spacings(k) if k > 0.0 && k.is_finite() => NeighbourRule::FixedRadius { h: k * spacing },
+            Support::Report { factor, h_factor } if factor > 1.0 && h_factor > 1.0 => NeighbourRule::Report { factor, h_factor },
+            s => return Err(invalid("support", format!("{s:?}: radii and factors must be positive (factors > 1)"))),
+        };
+        let nl = NeighbourLists::build(&x0, rule);
+        let cg = CorrectedGradients::build(&x0, &vol, &nl, params.kernel)?;
+        let hg = pair_weights(&nl, &cg, &vol, &modulus, params.hourglass);
+        let hg_on = params.hourglass > 0.0;
+        let model = Model {
+            x0: x0.clone(),
+            vol,
+            mass,
+            nl,
+            cg,
+            hg,
+            hg_on,
+            groups,
+        };
+
+        // Kinematics.
+        let mut kin = vec![Kinematic::Free; n];
+        for r in &boundary.fixed {
+            let sel = r.select(&x0);
+            if sel.is_empty() {
+                return Err(SphError::EmptyRegion { name: format!("fixed {r:?}") });
+            }
+            for i in sel {
+                kin[i] = Kinematic::Fixed;
+            }
+        }
+        for (k, p) in boundary.prescribed.iter().enumerate() {
+            let sel = p.region.select(&x0);
+            if sel.is_empty() {
+                return Err(SphError::EmptyRegion {
+                    name: format!("prescribed {:?}", p.region),
+                });
+            }
+            for i in sel {
+                kin[i] = Kinematic::Prescribed(k as u32);
+            }
+        }
+        let mut loads = Vec::new();
+        for l in &boundary.loads {
+            let sel = l.region.select(&x0);
+            if sel.is_empty() {
+                return Err(SphError::EmptyRegion {
+                    name: format!("load {:?}", l.region),
+                });
+            }
+            let total: f64 = sel.iter().map(|&i| model.vol[i]).sum();
+            let share = sel.iter().map(|&i| model.vol[i] / total).collect();
+            loads.push((sel, share, l.clone()));
+        }
+        let mut probes = Vec::new();
+        for p in &boundary.probes {
+            let sel = p.region.select(&x0);
+            if sel.is_empty() {
+                return Err(SphError::EmptyRegion {
+                    name: format!("probe `{}`", p.name),
+                });
+            }
+            probes.push((p.name.clone(), sel));
+        }
+
+        // Initial state.
+        let mut x = x0.clone();
+        let mut v = vec![Vec3::zeros(); n];
+        for (b, g) in bodies.iter().zip(&model.groups) {
+            for i in g.range.clone() {
+                if kin[i] == Kinematic::Fixed {
+                    continue;
+                }
+                v[i] = Vec3::from(b.velocity);
+                if let Some((f0, anchor)) = b.initial_deformation {
+                    let f0 = Mat3::from_fn(|r, c| f0[r][c]);
+                    let a = Vec3::from(anchor);
+                    x[i] = a + f0 * (x0[i] - a);
+                }
+            }
+        }
+        if let Some((comp, axis, amp, len, pow)) = boundary.velocity_profile {
+            if comp > 2 || axis > 2 || !(len > 0.0) {
+                return Err(invalid("velocity_profile", "component and axis in 0..3, length > 0".into()));
+            }
+            for i in 0..n {
+                if kin[i] != Kinematic::Fixed {
+                    v[i][comp] += amp * (x0[i][axis] / len).max(0.0).powf(pow);
+                }
+            }
+        }
+        let any_plastic = model.groups.iter().any(|g| g.plastic);
+        let plastic = any_plastic.then(|| Plastic {
+            fp_inv: vec![Mat3::identity(); n],
+            state: vec![PlasticState::default(); n],
+        });
+        let hg_factor = (1.0 + params.hourglass).sqrt();
+        let implicit = if params.integrator.is_implicit() {
+            Some(ImplicitState::new(&model, &kin, &params.newton)?)
+        } else {
+            None
+        };
+        let mut s = Self {
+            params,
+            model,
+            x,
+            v,
+            a: vec![Vec3::zeros(); n],
+            fields: Fields::new(n),
+            plastic,
+            kin,
+            prescribed: boundary.prescribed.clone(),
+            loads,
+            probes,
+            colliders: boundary.colliders.clone(),
+            collider_force: vec![Vec3::zeros(); boundary.colliders.len()],
+            f_ext: vec![Vec3::zeros(); n],
+            time: 0.0,
+            time_next: 0.0,
+            spacing: min_spacing,
+            wave_speed: wave * hg_factor,
+            forces_valid: false,
+            implicit,
+            stats: StepStats::default(),
+        };
+        s.refresh_forces();
+        if s.params.integrator == Integrator::Newmark {
+            // a0 = M⁻¹ f(x0) for the first Newmark step.
+            s.external_forces(0.0);
+            for i in 0..n {
+                s.a[i] = if s.kin[i] == Kinematic::Free {
+                    (s.fields.force[i] + s.f_ext[i]) / s.model.mass[i] - s.v[i] * s.params.damping
+                } else {
+                    Vec3::zeros()
+                };
+            }
+        }
+        Ok(s)
+    }
+
+    /// Solver knobs.
+    pub fn params(&self) -> &SphParams {
+        &self.params
+    }
+
+    /// Current positions, m.
+    pub fn positions(&self) -> &[Vec3<f64>] {
+        &self.x
+    }
+
+    /// Current velocities, m/s.
+    pub fn velocities(&self) -> &[Vec3<f64>] {
+        &self.v
+    }
+
+    /// Rest positions, m.
+    pub fn rest_positions(&self) -> &[Vec3<f64>] {
+        &self.model.x0
+    }
+
+    /// Rest volumes, m³.
+    pub fn volumes(&self) -> &[f64] {
+        &self.model.vol
+    }
+
+    /// Masses, kg.
+    pub fn masses(&self) -> &[f64] {
+        &self.model.mass
+    }
+
+    /// The internal forces at the current state, N.
+    pub fn internal_forces(&self) -> &[Vec3<f64>] {
+        &self.fields.force
+    }
+
+    /// Total deformation gradients at the current state.
+    pub fn deformation_gradients(&self) -> &[Mat3<f64>] {
+        &self.fields.f
+    }
+
+    /// Elastic deformation gradients at the current state.
+    pub fn elastic_deformation_gradients(&self) -> &[Mat3<f64>] {
+        &self.fields.fe
+    }
+
+    /// Plastic states (None for purely elastic scenes).
+    pub fn plastic_states(&self) -> Option<&[PlasticState<f64>]> {
+        self.plastic.as_ref().map(|p| &p.state[..])
+    }
+
+    /// Neighbour lists.
+    pub fn neighbours(&self) -> &NeighbourLists {
+        &self.model.nl
+    }
+
+    /// Counters of the last step.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+
+    /// Median rest spacing... the smallest closest-neighbour distance, m.
+    pub fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    /// Sets all positions (m) and recomputes the forces (for tests and studies).
+    pub fn set_positions(&mut self, x: &[Vec3<f64>]) -> Result<(), SphError> {
+        if x.len() != self.x.len() {
+            return Err(SphError::Invalid {
+                name: "positions".into(),
+                problem: format!("{} given for {} particles", x.len(), self.x.len()),
+            });
+        }
+        self.x.copy_from_slice(x);
+        self.forces_valid = false;
+        self.refresh_forces();
+        Ok(())
+    }
+
+    /// Energies: (elastic Σ V Ψ, hourglass) at the current state, J.
+    pub fn energies(&self) -> (f64, f64) {
+        self.model.energy(&self.x, &self.fields)
+    }
+
+    /// Total elastic + hourglass energy of positions `x` (same plastic state), J.
+    pub fn energy_at(&self, x: &[Vec3<f64>]) -> f64 {
+        let mut f = self.fields.clone();
+        self.model.deformation(x, self.plastic.as_ref(), &mut f);
+        let (a, b) = self.model.energy(x, &f);
+        a + b
+    }
+
+    pub(crate) fn refresh_forces(&mut self) {
+        self.model.deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.model.forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.forces_valid = true;
+    }
+
+    /// External forces (gravity + loads) at time t into `f_ext`.
+    pub(crate) fn external_forces(&mut self, t: f64) {
+        let g = Vec3::from(self.params.gravity);
+        for (fe, m) in self.f_ext.iter_mut().zip(&self.model.mass) {
+            *fe = g * *m;
+        }
+        for (sel, share, l) in &self.loads {
+            if t < l.release_time {
+                let f = Vec3::from(l.force);
+                for (&i, &s) in sel.iter().zip(share) {
+                    self.f_ext[i] += f * s;
+                }
+            }
+        }
+    }
+
+    /// Adds penalty contact forces (explicit steps) to `f_ext` and the collider totals.
+    fn add_penalty_forces(&mut self) {
+        if !self.colliders.iter().any(|c| c.contact == Contact::Penalty) {
+            return;
+        }
+        for (k, col) in self.colliders.iter().enumerate() {
+            if col.contact == Contact::Penalty {
+                self.collider_force[k] = Vec3::zeros();
+            }
+        }
+        for (f, i, _) in self.penalty_terms() {
+            self.f_ext[i] += f;
+        }
+        let pens = self.penalty_terms();
+        let k = self.colliders.iter().position(|c| c.contact == Contact::Penalty).unwrap_or(0);
+        for (f, _, _) in pens {
+            self.collider_force[k] += f;
+        }
+    }
+
+    /// Velocity of a prescribed region at time t, m/s.
+    pub(crate) fn prescribed_velocity(&self, k: u32, t: f64) -> Vec3<f64> {
+        let p = &self.prescribed[k as usize];
+        if t >= p.start && t < p.stop {
+            Vec3::from(p.velocity)
+        } else {
+            Vec3::zeros()
+        }
+    }
+
+    /// Moves fixed and prescribed particles over [t, t + dt] (velocity at mid-step).
+    pub(crate) fn apply_kinematics(&mut self, t: f64, dt: f64) {
+        for i in 0..self.x.len() {
+            match self.kin[i] {
+                Kinematic::Free => {}
+                Kinematic::Fixed => {
+                    self.x[i] = self.model.x0[i];
+                    self.v[i] = Vec3::zeros();
+                }
+                Kinematic::Prescribed(k) => {
+                    let v = self.prescribed_velocity(k, t + 0.5 * dt);
+                    self.x[i] += v * dt;
+                    self.v[i] = v;
+                }
+            }
+        }
+    }
+
+    /// Projection contact with the plane colliders at time t (after the position update).
+    pub(crate) fn project_colliders(&mut self, t: f64, dt: f64) {
+        for (c, (col, cf)) in self.colliders.iter().zip(self.collider_force.iter_mut()).enumerate() {
+            let _ = c;
+            if col.contact != Contact::Projection {
+                continue;
+            }
+            *cf = Vec3::zeros();
+            let n = Vec3::from(col.normal).normalize();
+            let vc = Vec3::from(col.velocity);
+            let p = Vec3::from(col.point) + vc * t;
+            for i in 0..self.x.len() {
+                if self.kin[i] != Kinematic::Free {
+                    continue;
+                }
+                let d = (self.x[i] - p).dot(&n);
+                if d < 0.0 {
+                    let v_old = self.v[i];
+                    self.x[i] -= n * d;
+                    let rel = self.v[i] - vc;
+                    let vn = rel.dot(&n);
+                    let mut new_rel = if vn < 0.0 { rel - n * vn } else { rel };
+                    if col.sticky {
+                        new_rel = n * new_rel.dot(&n);
+                    }
+                    self.v[i] = vc + new_rel;
+                    if dt > 0.0 {
+                        *cf += (self.v[i] - v_old) * (self.model.mass[i] / dt);
+                    }
+                }
+            }
+        }
+    }
+
+    fn check_state(&self) -> Result<(), StepError> {
+        let bad = self
+            .x
+            .par_iter()
+            .zip(self.v.par_iter())
+            .position_any(|(x, v)| !(x.iter().all(|a| a.is_finite()) && v.iter().all(|a| a.is_finite())));
+        if let Some(i) = bad {
+            return Err(StepError::NonFinite {
+                particle: i,
+                material: self.material_of(i).to_string(),
+                position: [self.model.x0[i].x, self.model.x0[i].y, self.model.x0[i].z],
+            });
+        }
+        for g in &self.model.groups {
+            if g.material.invertible() {
+                continue;
+            }
+            if let Some(i) = g.range.clone().find(|&i| self.fields.fe[i].determinant() <= 0.0) {
+                return Err(StepError::Inverted {
+                    particle: i,
+                    material: g.name.clone(),
+                    jacobian: self.fields.fe[i].determinant(),
+                    position: [self.x[i].x, self.x[i].y, self.x[i].z],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn material_of(&self, i: usize) -> &str {
+        self.model
+            .groups
+            .iter()
+            .find(|g| g.range.contains(&i))
+            .map_or("?", |g| g.name.as_str())
+    }
+
+    /// One explicit symplectic Euler step.
+    fn step_explicit(&mut self, dt: f64) {
+        if !self.forces_valid {
+            self.refresh_forces();
+        }
+        let t = self.time;
+        self.time_next = t + dt;
+        self.external_forces(t);
+        self.add_penalty_forces();
+        let damp = 1.0 / (1.0 + self.params.damping * dt);
+        let (x, v) = (&mut self.x, &mut self.v);
+        let (f, fe, m, kin) = (&self.fields.force, &self.f_ext, &self.model.mass, &self.kin);
+        x.par_iter_mut()
+            .zip(v.par_iter_mut())
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(i, (x, v))| {
+                if kin[i] == Kinematic::Free {
+                    *v = (*v + (f[i] + fe[i]) * (dt / m[i])) * damp;
+                    *x += *v * dt;
+                }
+            });
+        self.apply_kinematics(t, dt);
+        self.project_colliders(t + dt, dt);
+        self.model.deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
+        if let Some(pl) = self.plastic.as_mut() {
+            self.stats.plastic_flowed = self.model.plastic_return(&mut self.fields, pl);
+        }
+        self.model.forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.forces_valid = true;
+    }
+}
+
+impl Solver for SphSolver {
+    fn particle_count(&self) -> usize {
+        self.x.len()
+    }
+
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    fn stable_dt(&self) -> f64 {
+        if self.params.integrator.is_implicit() {
+            return f64::INFINITY;
+        }
+        let vmax = self.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max);
+        self.params.cfl * self.spacing / (self.wave_speed + vmax)
+    }
+
+    fn step(&mut self, dt: f64) -> Result<(), StepError> {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(StepError::Unstable {
+                dt,
+                limit: self.stable_dt(),
+                why: "dt must be positive and finite".into(),
+            });
+        }
+        if !self.params.integrator.is_implicit() {
+            let limit = self.stable_dt();
+            if dt > 2.5 * limit {
+                return Err(StepError::Unstable {
+                    dt,
+                    limit,
+                    why: format!(
+                        "explicit SPH CFL: {} × spacing {:.3e} m / (wave speed {:.3e} m/s + |v|max)",
+                        self.params.cfl, self.spacing, self.wave_speed
+                    ),
+                });
+            }
+            self.step_explicit(dt);
+        } else {
+            self.step_implicit(dt)?;
+        }
+        self.time += dt;
+        self.stats.steps += 1;
+        self.check_state()
+    }
+
+    fn diagnostics(&self) -> Diagnostics {
+        let mut d = Diagnostics::default();
+        let g = Vec3::from(self.params.gravity);
+        let mut mom = Vec3::zeros();
+        let mut ang = Vec3::zeros();
+        let mut com = Vec3::zeros();
+        let mut mt = 0.0;
+        for i in 0..self.x.len() {
+            let m = self.model.mass[i];
+            d.kinetic_energy += 0.5 * m * self.v[i].norm_squared();
+            d.potential_energy -= m * g.dot(&self.x[i]);
+            mom += self.v[i] * m;
+            ang += self.x[i].cross(&self.v[i]) * m;
+            com += self.x[i] * m;
+            mt += m;
+        }
+        let (e, h) = self.energies();
+        d.elastic_energy = e + h;
+        d.momentum = mom.into();
+        d.angular_momentum = ang.into();
+        d.center_of_mass = (com / mt).into();
+        d.min_jacobian = self.fields.f.iter().map(|f| f.determinant()).fold(f64::INFINITY, f64::min);
+        d
+    }
+
+    fn collider_wrenches(&self, out: &mut Vec<Wrench>) {
+        out.clear();
+        for f in &self.collider_force {
+            out.push(Wrench {
+                force: (*f).into(),
+                torque: [0.0; 3],
+            });
+        }
+    }
+
+    fn probe_readings(&self, out: &mut Vec<ProbeReading>) {
+        out.clear();
+        for (_, sel) in &self.probes {
+            let mut r = ProbeReading::default();
+            let mut pos = Vec3::zeros();
+            let mut vel = Vec3::zeros();
+            let mut force = Vec3::zeros();
+            for &i in sel {
+                pos += self.x[i];
+                vel += self.v[i];
+                force += self.fields.force[i] + self.f_ext[i];
+            }
+            let k = sel.len() as f64;
+            r.position = (pos / k).into();
+            r.velocity = (vel / k).into();
+            r.force = force.into();
+            out.push(r);
+        }
+    }
+
+    fn frame(&self, frame: &mut FrameData) {
+        frame.clear();
+        for g in &self.model.groups {
+            for i in g.range.clone() {
+                frame.position.push(self.x[i].into());
+                frame.velocity.push(self.v[i].into());
+                frame.jacobian.push(self.fields.f[i].determinant());
+                let fe = self.fields.fe[i];
+                let j = fe.determinant();
+                let sigma = self.fields.p[i] * fe.transpose() / j;
+                let dev = sigma - Mat3::identity() * (sigma.trace() / 3.0);
+                frame.von_mises.push((1.5 * dev.component_mul(&dev).sum()).sqrt());
+                frame
+                    .plastic_strain
+                    .push(self.plastic.as_ref().map_or(0.0, |p| p.state[i].plastic_strain));
+                frame.material_id.push(g.material_id);
+            }
+        }
+    }
+}
