@@ -1,6 +1,6 @@
 //! Boundary conditions and observers by region of the rest configuration: fixed
-//! particles, prescribed motion, loads with a release time, probes, and kinematic plane
-//! colliders.
+//! particles, prescribed motion, loads with a release time, probes, and the contact mode
+//! of the shared rigid colliders ([`deform_core::collider`]).
 
 use deform_core::Vec3;
 
@@ -89,28 +89,8 @@ pub enum Contact {
     /// relative to the collider removed (explicit integration).
     #[default]
     Projection,
-    /// A stiff normal spring k (N/m per unit volume fraction) pushes penetrating
-    /// particles out; it is part of the incremental potential of implicit steps.
+    /// A stiff normal spring (energy ½ k φ², φ < 0 the signed distance) pushes
+    /// penetrating particles out; it is part of the incremental potential of implicit
+    /// steps (and an external force in explicit ones).
     Penalty,
-}
-
-/// A kinematic half-space {x : (x − p(t))·n ≥ 0} that keeps particles on its positive
-/// side; p(t) = point + velocity t. Frictionless (slip) or sticky.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlaneCollider {
-    /// Name (scene order is kept).
-    pub name: String,
-    /// A point on the plane at t = 0, m.
-    pub point: [f64; 3],
-    /// Normal pointing into the allowed side (normalised on use).
-    pub normal: [f64; 3],
-    /// Velocity of the plane, m/s.
-    pub velocity: [f64; 3],
-    /// Whether contact removes the tangential relative velocity too (no slip).
-    pub sticky: bool,
-    /// Projection or penalty.
-    pub contact: Contact,
-    /// Penalty stiffness per particle, N/m (penalty contact only; 0: chosen from the
-    /// material modulus and spacing).
-    pub stiffness: f64,
 }

@@ -35,7 +35,12 @@ pub struct CorrectedGradients {
 
 impl CorrectedGradients {
     /// Builds b, c for rest positions `x0`, volumes `vol`, neighbour lists `nl`.
-    pub fn build(x0: &[Vec3<f64>], vol: &[f64], nl: &NeighbourLists, kernel: KernelKind) -> Result<Self, SphError> {
+    pub fn build(
+        x0: &[Vec3<f64>],
+        vol: &[f64],
+        nl: &NeighbourLists,
+        kernel: KernelKind,
+    ) -> Result<Self, SphError> {
         let n = x0.len();
         let np = nl.index.len();
         let mut out = CorrectedGradients {
@@ -52,7 +57,11 @@ impl CorrectedGradients {
                 let xij = x0[j] - x0[i];
                 let r = xij.norm();
                 // ∇_{X_i} W(|X_i − X_j|) = W'(r) (X_i − X_j)/r = −W'(r) X_ij / r.
-                let g = if r > 0.0 { xij * (-kernel.dw(r, h) / r) } else { Vec3::zeros() };
+                let g = if r > 0.0 {
+                    xij * (-kernel.dw(r, h) / r)
+                } else {
+                    Vec3::zeros()
+                };
                 out.xr[p] = xij;
                 out.w[p] = kernel.w(r, h);
                 out.b[p] = g * vol[j];
@@ -81,7 +90,12 @@ impl CorrectedGradients {
 
     /// F_i = Σ_j (x_j − x_i) ⊗ b_ij.
     #[inline]
-    pub fn deformation_gradient(&self, nl: &NeighbourLists, x: &[Vec3<f64>], i: usize) -> Mat3<f64> {
+    pub fn deformation_gradient(
+        &self,
+        nl: &NeighbourLists,
+        x: &[Vec3<f64>],
+        i: usize,
+    ) -> Mat3<f64> {
         let xi = x[i];
         let mut f = Mat3::zeros();
         for p in nl.pairs(i) {

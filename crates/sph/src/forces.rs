@@ -172,42 +172,52 @@ impl Model {
         let vol = &self.vol;
         let f = &fields.f;
         let p = &fields.p;
-        fields.s.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(i, s)| {
-            let mut si = p[i] * vol[i];
-            if let Some(pl) = plastic {
-                si *= pl.fp_inv[i].transpose();
-            }
-            if hg_on {
-                let xi = x[i];
-                let fi = f[i];
-                for q in nl.pairs(i) {
-                    let j = nl.index[q] as usize;
-                    let h = error_vector(&fi, &cg.xr[q], &xi, &x[j]) * hg[q];
-                    si += h * cg.xr[q].transpose();
+        fields
+            .s
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, s)| {
+                let mut si = p[i] * vol[i];
+                if let Some(pl) = plastic {
+                    si *= pl.fp_inv[i].transpose();
                 }
-            }
-            *s = si;
-        });
-        let s = &fields.s;
-        fields.force.par_iter_mut().enumerate().with_min_len(CHUNK).for_each(|(k, out)| {
-            let mut grad = -(s[k] * cg.c[k]);
-            for e in nl.tr_start[k]..nl.tr_start[k + 1] {
-                let q = nl.tr_pair[e] as usize;
-                let i = nl.tr_owner[e] as usize;
-                grad += s[i] * cg.b[q];
                 if hg_on {
-                    grad -= error_vector(&f[i], &cg.xr[q], &x[i], &x[k]) * hg[q];
+                    let xi = x[i];
+                    let fi = f[i];
+                    for q in nl.pairs(i) {
+                        let j = nl.index[q] as usize;
+                        let h = error_vector(&fi, &cg.xr[q], &xi, &x[j]) * hg[q];
+                        si += h * cg.xr[q].transpose();
+                    }
                 }
-            }
-            if hg_on {
-                let xk = x[k];
-                for q in nl.pairs(k) {
-                    let j = nl.index[q] as usize;
-                    grad += error_vector(&f[k], &cg.xr[q], &xk, &x[j]) * hg[q];
+                *s = si;
+            });
+        let s = &fields.s;
+        fields
+            .force
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(k, out)| {
+                let mut grad = -(s[k] * cg.c[k]);
+                for e in nl.tr_start[k]..nl.tr_start[k + 1] {
+                    let q = nl.tr_pair[e] as usize;
+                    let i = nl.tr_owner[e] as usize;
+                    grad += s[i] * cg.b[q];
+                    if hg_on {
+                        grad -= error_vector(&f[i], &cg.xr[q], &x[i], &x[k]) * hg[q];
+                    }
                 }
-            }
-            *out = -grad;
-        });
+                if hg_on {
+                    let xk = x[k];
+                    for q in nl.pairs(k) {
+                        let j = nl.index[q] as usize;
+                        grad += error_vector(&f[k], &cg.xr[q], &xk, &x[j]) * hg[q];
+                    }
+                }
+                *out = -grad;
+            });
     }
 
     /// Elastic energy Σ V_i Ψ(Fe_i) and hourglass energy, J, from the F, Fe in `fields`.
@@ -218,8 +228,13 @@ impl Model {
             let r = g.range.clone();
             psi.clear();
             psi.resize(r.len(), 0.0);
-            g.material.energy_density_batch(&fields.fe[r.clone()], &mut psi);
-            elastic += psi.iter().zip(&self.vol[r]).map(|(a, v)| a * v).sum::<f64>();
+            g.material
+                .energy_density_batch(&fields.fe[r.clone()], &mut psi);
+            elastic += psi
+                .iter()
+                .zip(&self.vol[r])
+                .map(|(a, v)| a * v)
+                .sum::<f64>();
         }
         let hourglass = if self.hg_on {
             (0..self.len())
@@ -228,7 +243,10 @@ impl Model {
                     let mut e = 0.0;
                     for q in self.nl.pairs(i) {
                         let j = self.nl.index[q] as usize;
-                        e += 0.5 * self.hg[q] * error_vector(&fields.f[i], &self.cg.xr[q], &x[i], &x[j]).norm_squared();
+                        e += 0.5
+                            * self.hg[q]
+                            * error_vector(&fields.f[i], &self.cg.xr[q], &x[i], &x[j])
+                                .norm_squared();
                     }
                     e
                 })

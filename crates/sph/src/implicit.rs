@@ -173,7 +173,11 @@ fn member(model: &Model, i: usize, t: usize) -> (usize, Vec3<f64>) {
 }
 
 impl ImplicitState {
-    pub(crate) fn new(model: &Model, kin: &[Kinematic], params: &NewtonParams) -> Result<Self, SphError> {
+    pub(crate) fn new(
+        model: &Model,
+        kin: &[Kinematic],
+        params: &NewtonParams,
+    ) -> Result<Self, SphError> {
         let n = model.len();
         let nl = &model.nl;
         let mut dof = vec![NONE; n];
@@ -240,7 +244,11 @@ impl ImplicitState {
                 let i = i as usize;
                 for t in 0..stencil(i) {
                     let (k, _) = member(model, i, t);
-                    pos.push(if dof[k] == NONE { NONE } else { where_[dof[k] as usize] });
+                    pos.push(if dof[k] == NONE {
+                        NONE
+                    } else {
+                        where_[dof[k] as usize]
+                    });
                 }
                 pos_start.push(pos.len());
             }
@@ -308,8 +316,13 @@ impl ImplicitState {
         let mut l_values = Vec::new();
         let mut mem = None;
         if want_cholesky && nf > 0 {
-            let sym = factorize_symbolic_cholesky(symbolic.as_ref(), Side::Lower, Default::default(), Default::default())
-                .map_err(|e| SphError::Linear(format!("{e:?}")))?;
+            let sym = factorize_symbolic_cholesky(
+                symbolic.as_ref(),
+                Side::Lower,
+                Default::default(),
+                Default::default(),
+            )
+            .map_err(|e| SphError::Linear(format!("{e:?}")))?;
             let too_big = params.linear == LinearSolver::Auto && sym.len_val() > 150_000_000;
             if !too_big {
                 l_values = vec![0.0; sym.len_val()];
@@ -406,7 +419,12 @@ impl ImplicitState {
             for a in 0..3 {
                 add(diag_pos[l] as usize, a, a, dm);
             }
-            for (e, &(i, ll)) in inc.iter().enumerate().take(inc_start[l + 1]).skip(inc_start[l]) {
+            for (e, &(i, ll)) in inc
+                .iter()
+                .enumerate()
+                .take(inc_start[l + 1])
+                .skip(inc_start[l])
+            {
                 let i = i as usize;
                 let c = &tangents[i];
                 let vi = model.vol[i];
@@ -420,7 +438,8 @@ impl ImplicitState {
                 // G[:, a] = Σ_c C[:, 3c + a] d_l[c]   (9×3)
                 let mut g = nalgebra::SMatrix::<f64, 9, 3>::zeros();
                 for a in 0..3 {
-                    let col = c.column(a) * dl[0] + c.column(3 + a) * dl[1] + c.column(6 + a) * dl[2];
+                    let col =
+                        c.column(a) * dl[0] + c.column(3 + a) * dl[1] + c.column(6 + a) * dl[2];
                     g.set_column(a, &col);
                 }
                 let m = nl.start[i + 1] - nl.start[i] + 1;
@@ -433,7 +452,9 @@ impl ImplicitState {
                     let dk = eff(dk) * vi;
                     for a in 0..3 {
                         for a2 in 0..3 {
-                            let v = dk[0] * g[(a2, a)] + dk[1] * g[(3 + a2, a)] + dk[2] * g[(6 + a2, a)];
+                            let v = dk[0] * g[(a2, a)]
+                                + dk[1] * g[(3 + a2, a)]
+                                + dk[2] * g[(6 + a2, a)];
                             add(p as usize, a2, a, v);
                         }
                     }
@@ -447,13 +468,16 @@ impl ImplicitState {
         let col_ptr = self.symbolic.col_ptr();
         let rows = self.symbolic.row_idx();
         let vals = &self.values;
-        y.par_iter_mut().enumerate().with_min_len(256).for_each(|(c, out)| {
-            let mut s = 0.0;
-            for e in col_ptr[c]..col_ptr[c + 1] {
-                s += vals[e] * x[rows[e]];
-            }
-            *out = s;
-        });
+        y.par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(c, out)| {
+                let mut s = 0.0;
+                for e in col_ptr[c]..col_ptr[c + 1] {
+                    s += vals[e] * x[rows[e]];
+                }
+                *out = s;
+            });
     }
 
     /// Solves A dx = rhs (dx overwritten). Returns CG iterations (0: Cholesky).
@@ -502,7 +526,9 @@ impl ImplicitState {
             let base = col_ptr[3 * l];
             let p = self.diag_pos[l] as usize;
             let d = Mat3::from_fn(|a2, a| self.values[base + a * 3 * len + 3 * p + a2]);
-            cg.precond[l] = d.try_inverse().unwrap_or_else(|| Mat3::from_diagonal(&d.diagonal().map(|v| 1.0 / v.max(1e-300))));
+            cg.precond[l] = d
+                .try_inverse()
+                .unwrap_or_else(|| Mat3::from_diagonal(&d.diagonal().map(|v| 1.0 / v.max(1e-300))));
         }
         let precond = |r: &[f64], z: &mut [f64], pc: &[Mat3<f64>]| {
             for l in 0..nf {
@@ -576,9 +602,11 @@ pub fn project_psd(c: &Mat9<f64>) -> Mat9<f64> {
 impl SphSolver {
     /// Gradient of Φ over free dofs into `st.grad` (negated: rhs = −∇Φ) and Φ itself.
     fn potential(&mut self, st: &mut ImplicitState, w: f64, cd: f64, with_grad: bool) -> f64 {
-        self.model.deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.model
+            .deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
         if with_grad {
-            self.model.forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+            self.model
+                .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
         }
         let (e_el, e_hg) = self.model.energy(&self.x, &self.fields);
         let mut phi = e_el + e_hg;
@@ -588,35 +616,39 @@ impl SphSolver {
             let m = self.model.mass[i];
             let dxt = self.x[i] - st.x_tilde[i];
             let dxn = self.x[i] - st.x_n[i];
-            phi += 0.5 * w * m * dxt.norm_squared() + 0.5 * cd * m * dxn.norm_squared() - self.f_ext[i].dot(&self.x[i]);
+            phi += 0.5 * w * m * dxt.norm_squared() + 0.5 * cd * m * dxn.norm_squared()
+                - self.f_ext[i].dot(&self.x[i]);
             if with_grad {
                 let mut g = dxt * (w * m) + dxn * (cd * m) - self.fields.force[i] - self.f_ext[i];
-                if let Some((f, _, _)) = pens.iter().find(|p| p.1 == i) {
+                for (f, _, _, _) in pens.iter().filter(|p| p.1 == i) {
                     g -= f;
                 }
                 st.grad[3 * fi..3 * fi + 3].copy_from_slice((-g).as_slice());
             }
         }
-        for (_, _, e) in &pens {
+        for (_, _, e, _) in &pens {
             phi += e;
         }
         phi
     }
 
-    /// Penalty contact: (force, particle, energy) of each penetrating free particle.
-    pub(crate) fn penalty_terms(&self) -> Vec<(Vec3<f64>, usize, f64)> {
+    /// Penalty contact at the end-of-step time: (force, particle, energy, collider,
+    /// normal) of each penetrating free particle; energy ½ k φ².
+    pub(crate) fn penalty_terms(&self) -> Vec<(Vec3<f64>, usize, f64, usize)> {
         let mut out = Vec::new();
-        for col in self.colliders.iter().filter(|c| c.contact == Contact::Penalty) {
-            let n = Vec3::from(col.normal).normalize();
-            let p = Vec3::from(col.point) + Vec3::from(col.velocity) * self.time_next;
-            let k = if col.stiffness > 0.0 { col.stiffness } else { self.penalty_stiffness() };
+        if self.params.contact != Contact::Penalty {
+            return out;
+        }
+        let k = self.penalty_stiffness();
+        for (c, col) in self.colliders.iter().enumerate() {
+            let state = col.state(self.time_next);
             for i in 0..self.x.len() {
                 if self.kin[i] != Kinematic::Free {
                     continue;
                 }
-                let d = (self.x[i] - p).dot(&n);
+                let (d, n) = state.signed_distance(&self.x[i]);
                 if d < 0.0 {
-                    out.push((n * (-k * d), i, 0.5 * k * d * d));
+                    out.push((n * (-k * d), i, 0.5 * k * d * d, c));
                 }
             }
         }
@@ -624,6 +656,9 @@ impl SphSolver {
     }
 
     pub(crate) fn penalty_stiffness(&self) -> f64 {
+        if self.params.penalty_stiffness > 0.0 {
+            return self.params.penalty_stiffness;
+        }
         let m = self
             .model
             .groups
@@ -635,7 +670,10 @@ impl SphSolver {
 
     /// One implicit step of `dt`.
     pub(crate) fn step_implicit(&mut self, dt: f64) -> Result<(), StepError> {
-        let mut st = self.implicit.take().ok_or_else(|| StepError::NoConvergence("implicit state missing".into()))?;
+        let mut st = self
+            .implicit
+            .take()
+            .ok_or_else(|| StepError::NoConvergence("implicit state missing".into()))?;
         let r = self.step_implicit_with(&mut st, dt);
         self.implicit = Some(st);
         r
@@ -669,7 +707,11 @@ impl SphSolver {
         }
         let mut stats = crate::implicit::NewtonStats::default();
         let mut r0 = 0.0;
-        let max_it = if integ == Integrator::Linearised { 1 } else { newton.max_iterations };
+        let max_it = if integ == Integrator::Linearised {
+            1
+        } else {
+            newton.max_iterations
+        };
         let mut phi = self.potential(st, w, cd, true);
         loop {
             let r = dot(&st.grad, &st.grad).sqrt();
@@ -688,17 +730,28 @@ impl SphSolver {
             // Tangents at the current Fe.
             let fe = &self.fields.fe;
             let model = &self.model;
-            st.tangents.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, c)| {
-                let g = model.groups.iter().find(|g| g.range.contains(&i)).expect("groups cover all");
-                *c = project_psd(&g.material.tangent(&fe[i]));
-            });
-            st.assemble(&self.model, self.plastic.as_ref().map(|p| &p.fp_inv[..]), w + cd);
+            st.tangents
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(64)
+                .for_each(|(i, c)| {
+                    let g = model
+                        .groups
+                        .iter()
+                        .find(|g| g.range.contains(&i))
+                        .expect("groups cover all");
+                    *c = project_psd(&g.material.tangent(&fe[i]));
+                });
+            st.assemble(
+                &self.model,
+                self.plastic.as_ref().map(|p| &p.fp_inv[..]),
+                w + cd,
+            );
             // Penalty diagonal blocks.
-            for (_, i, _) in self.penalty_terms() {
+            let k = self.penalty_stiffness();
+            for (f, i, _, _) in self.penalty_terms() {
                 let l = st.dof[i] as usize;
-                let col = self.colliders.iter().find(|c| c.contact == Contact::Penalty).expect("penalty collider");
-                let n = Vec3::from(col.normal).normalize();
-                let k = if col.stiffness > 0.0 { col.stiffness } else { self.penalty_stiffness() };
+                let n = f.normalize();
                 let len = st.ring_start[l + 1] - st.ring_start[l];
                 let base = st.symbolic.col_ptr()[3 * l];
                 let p = st.diag_pos[l] as usize;
@@ -708,9 +761,12 @@ impl SphSolver {
                     }
                 }
             }
-            let (k, used_cg) = st
-                .solve(&newton)
-                .map_err(|e| StepError::NoConvergence(format!("linear solve at t = {:.6} s: {e}", self.time_next)))?;
+            let (k, used_cg) = st.solve(&newton).map_err(|e| {
+                StepError::NoConvergence(format!(
+                    "linear solve at t = {:.6} s: {e}",
+                    self.time_next
+                ))
+            })?;
             stats.cg_iterations += k;
             stats.used_cg |= used_cg;
             stats.iterations += 1;
@@ -718,12 +774,13 @@ impl SphSolver {
             let slope = -dot(&st.dx, &st.grad);
             st.x_trial.copy_from_slice(&self.x);
             let mut s = 1.0;
-            let apply = |x: &mut [Vec3<f64>], base: &[Vec3<f64>], dx: &[f64], free: &[u32], s: f64| {
-                for (fi, &pi) in free.iter().enumerate() {
-                    let i = pi as usize;
-                    x[i] = base[i] + Vec3::new(dx[3 * fi], dx[3 * fi + 1], dx[3 * fi + 2]) * s;
-                }
-            };
+            let apply =
+                |x: &mut [Vec3<f64>], base: &[Vec3<f64>], dx: &[f64], free: &[u32], s: f64| {
+                    for (fi, &pi) in free.iter().enumerate() {
+                        let i = pi as usize;
+                        x[i] = base[i] + Vec3::new(dx[3 * fi], dx[3 * fi + 1], dx[3 * fi + 2]) * s;
+                    }
+                };
             let do_ls = newton.line_search && integ != Integrator::Linearised;
             loop {
                 let (x, base) = (&mut self.x, &st.x_trial);
@@ -766,14 +823,120 @@ impl SphSolver {
         }
         if let Some(pl) = self.plastic.as_mut() {
             self.stats.plastic_flowed = self.model.plastic_return(&mut self.fields, pl);
-            self.model.forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+            self.model
+                .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
         }
         // Projection colliders act after the solve too.
-        if self.colliders.iter().any(|c| c.contact == Contact::Projection) {
+        if self.params.contact == Contact::Projection && !self.colliders.is_empty() {
             self.project_colliders(t + dt, dt);
             self.refresh_forces();
         }
         self.forces_valid = true;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::particles::{Centering, ParticleSet};
+    use crate::solver::{BodySpec, Boundary, SphParams};
+    use deform_core::material::Params;
+
+    /// The assembled Hessian (mass weight 0) times a vector equals the finite
+    /// difference of the internal forces along it.
+    #[test]
+    fn assembled_hessian_matches_force_differences() {
+        let mat = deform_materials::registry()
+            .create::<f64>(
+                "neo-hookean",
+                Params::new()
+                    .with("youngs_modulus", 1000.0)
+                    .with("poisson_ratio", 0.3),
+            )
+            .unwrap();
+        let set = ParticleSet::lattice([0.0; 3], [0.3, 0.2, 0.2], 0.1, Centering::Node).unwrap();
+        for hg in [0.0, 0.7] {
+            let params = SphParams {
+                integrator: Integrator::BackwardEuler,
+                hourglass: hg,
+                ..Default::default()
+            };
+            let body = BodySpec {
+                particles: set.clone(),
+                material: mat.clone(),
+                material_name: "nh".into(),
+                material_id: 0,
+                density: 10.0,
+                velocity: [0.0; 3],
+                initial_deformation: None,
+            };
+            let mut s = SphSolver::new(vec![body], params, Boundary::default()).unwrap();
+            let mut seed = 3u64;
+            let mut rnd = || {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            };
+            let x: Vec<Vec3<f64>> = s
+                .model
+                .x0
+                .iter()
+                .map(|p| {
+                    Vec3::new(1.05 * p.x, p.y, 0.98 * p.z) + Vec3::new(rnd(), rnd(), rnd()) * 1e-3
+                })
+                .collect();
+            s.set_positions(&x).unwrap();
+            let mut st = s.implicit.take().unwrap();
+            for i in 0..x.len() {
+                st.tangents[i] = project_psd(&s.model.groups[0].material.tangent(&s.fields.fe[i]));
+            }
+            st.assemble(&s.model, None, 0.0);
+            let n = 3 * x.len();
+            let dir: Vec<f64> = (0..n).map(|_| rnd()).collect();
+            let mut hv = vec![0.0; n];
+            st.matvec(&dir, &mut hv);
+            let eps = 1e-6;
+            let shifted = |sign: f64| {
+                let xs: Vec<Vec3<f64>> = (0..x.len())
+                    .map(|i| {
+                        x[i] + Vec3::new(dir[3 * i], dir[3 * i + 1], dir[3 * i + 2]) * (sign * eps)
+                    })
+                    .collect();
+                let mut s2 = SphSolver::new(
+                    vec![BodySpec {
+                        particles: set.clone(),
+                        material: mat.clone(),
+                        material_name: "nh".into(),
+                        material_id: 0,
+                        density: 10.0,
+                        velocity: [0.0; 3],
+                        initial_deformation: None,
+                    }],
+                    SphParams {
+                        hourglass: hg,
+                        ..Default::default()
+                    },
+                    Boundary::default(),
+                )
+                .unwrap();
+                s2.set_positions(&xs).unwrap();
+                s2.internal_forces().to_vec()
+            };
+            let (fp, fm) = (shifted(1.0), shifted(-1.0));
+            let scale = hv.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for i in 0..x.len() {
+                for d in 0..3 {
+                    let fd = -(fp[i][d] - fm[i][d]) / (2.0 * eps);
+                    assert!(
+                        (fd - hv[3 * i + d]).abs() < 1e-5 * scale,
+                        "hg {hg} particle {i}.{d}: {fd} vs {}",
+                        hv[3 * i + d]
+                    );
+                }
+            }
+            s.implicit = Some(st);
+        }
     }
 }

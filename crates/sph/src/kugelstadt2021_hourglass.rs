@@ -48,7 +48,10 @@ pub fn pair_weights(
         return w;
     }
     for i in 0..nl.len() {
-        let norm: f64 = nl.pairs(i).map(|p| vol[nl.index[p] as usize] * cg.w[p]).sum();
+        let norm: f64 = nl
+            .pairs(i)
+            .map(|p| vol[nl.index[p] as usize] * cg.w[p])
+            .sum();
         if norm <= 0.0 {
             continue;
         }
@@ -63,6 +66,11 @@ pub fn pair_weights(
 
 /// ε_ij = F_i X_ij − x_ij for every pair of i.
 #[inline]
-pub fn error_vector(f_i: &deform_core::Mat3<f64>, xr: &Vec3<f64>, xi: &Vec3<f64>, xj: &Vec3<f64>) -> Vec3<f64> {
+pub fn error_vector(
+    f_i: &deform_core::Mat3<f64>,
+    xr: &Vec3<f64>,
+    xi: &Vec3<f64>,
+    xj: &Vec3<f64>,
+) -> Vec3<f64> {
     f_i * xr - (xj - xi)
 }

@@ -35,7 +35,7 @@ pub mod neighbours;
 pub mod particles;
 pub mod solver;
 
-pub use boundary::{Contact, Load, PlaneCollider, Prescribed, Probe, Region};
+pub use boundary::{Contact, Load, Prescribed, Probe, Region};
 pub use error::SphError;
 pub use implicit::{LinearSolver, NewtonParams, NewtonStats};
 pub use kernel::KernelKind;

@@ -244,7 +244,9 @@ mod tests {
         let mut s = 12345u64;
         for _ in 0..300 {
             let mut r = || {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 (s >> 11) as f64 / (1u64 << 53) as f64
             };
             x.push(Vec3::new(r(), r(), 0.5 * r()));

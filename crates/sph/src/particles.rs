@@ -42,7 +42,12 @@ impl ParticleSet {
 
     /// A lattice over the box [lo, hi] with spacing close to `spacing` (m): each axis
     /// holds a whole number of spacings (the spacing is adjusted per axis to fit).
-    pub fn lattice(lo: [f64; 3], hi: [f64; 3], spacing: f64, centering: Centering) -> Result<Self, SphError> {
+    pub fn lattice(
+        lo: [f64; 3],
+        hi: [f64; 3],
+        spacing: f64,
+        centering: Centering,
+    ) -> Result<Self, SphError> {
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(SphError::Invalid {
                 name: "spacing".into(),
@@ -73,7 +78,9 @@ impl ParticleSet {
                         (lo[d] + i as f64 * s, w)
                     })
                     .collect(),
-                Centering::Cell => (0..cells).map(|i| (lo[d] + (i as f64 + 0.5) * s, s)).collect(),
+                Centering::Cell => (0..cells)
+                    .map(|i| (lo[d] + (i as f64 + 0.5) * s, s))
+                    .collect(),
             };
             axes.push(pts);
         }
@@ -118,7 +125,10 @@ impl ParticleSet {
     }
 
     /// Points with volumes estimated as in [`ParticleSet::from_file`].
-    pub fn from_points(position: Vec<Vec3<f64>>, total_volume: Option<f64>) -> Result<Self, SphError> {
+    pub fn from_points(
+        position: Vec<Vec3<f64>>,
+        total_volume: Option<f64>,
+    ) -> Result<Self, SphError> {
         if position.len() < 2 {
             return Err(SphError::Invalid {
                 name: "points".into(),
@@ -163,11 +173,14 @@ fn parse_xyz(path: &str, line_no: usize, fields: &[&str]) -> Result<Vec3<f64>, S
     }
     let mut p = [0.0; 3];
     for d in 0..3 {
-        p[d] = fields[d].trim().parse::<f64>().map_err(|_| SphError::PointFile {
-            path: path.into(),
-            line: line_no,
-            problem: format!("`{}` is not a number", fields[d].trim()),
-        })?;
+        p[d] = fields[d]
+            .trim()
+            .parse::<f64>()
+            .map_err(|_| SphError::PointFile {
+                path: path.into(),
+                line: line_no,
+                problem: format!("`{}` is not a number", fields[d].trim()),
+            })?;
         if !p[d].is_finite() {
             return Err(SphError::PointFile {
                 path: path.into(),
@@ -186,8 +199,15 @@ fn parse_csv(path: &str, text: &str) -> Result<Vec<Vec3<f64>>, SphError> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = line.split([',', ';', ' ', '\t']).filter(|s| !s.is_empty()).collect();
-        if out.is_empty() && fields.first().is_some_and(|f| f.trim().parse::<f64>().is_err()) {
+        let fields: Vec<&str> = line
+            .split([',', ';', ' ', '\t'])
+            .filter(|s| !s.is_empty())
+            .collect();
+        if out.is_empty()
+            && fields
+                .first()
+                .is_some_and(|f| f.trim().parse::<f64>().is_err())
+        {
             continue; // header
         }
         out.push(parse_xyz(path, k + 1, &fields)?);
@@ -213,9 +233,14 @@ fn parse_ply(path: &str, text: &str) -> Result<Vec<Vec3<f64>>, SphError> {
     for (k, l) in lines.by_ref() {
         let t: Vec<&str> = l.split_whitespace().collect();
         match t.as_slice() {
-            ["format", fmt, ..] if *fmt != "ascii" => return Err(err(k + 1, "only `format ascii 1.0` PLY is read")),
+            ["format", fmt, ..] if *fmt != "ascii" => {
+                return Err(err(k + 1, "only `format ascii 1.0` PLY is read"))
+            }
             ["element", "vertex", n] => {
-                count = Some(n.parse::<usize>().map_err(|_| err(k + 1, "bad vertex count"))?);
+                count = Some(
+                    n.parse::<usize>()
+                        .map_err(|_| err(k + 1, "bad vertex count"))?,
+                );
                 in_vertex = true;
             }
             ["element", ..] => {
@@ -253,7 +278,10 @@ fn parse_ply(path: &str, text: &str) -> Result<Vec<Vec3<f64>>, SphError> {
         out.push(parse_xyz(path, k + 1, &[t[cx], t[cy], t[cz]])?);
     }
     if out.len() != n {
-        return Err(err(text.lines().count(), &format!("expected {n} vertices, found {}", out.len())));
+        return Err(err(
+            text.lines().count(),
+            &format!("expected {n} vertices, found {}", out.len()),
+        ));
     }
     Ok(out)
 }

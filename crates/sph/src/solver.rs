@@ -8,7 +8,9 @@ use deform_core::solver::{Diagnostics, FrameData, ProbeReading, Solver, StepErro
 use deform_core::{Mat3, Material, PlasticState, Vec3};
 use rayon::prelude::*;
 
-use crate::boundary::{Contact, Load, PlaneCollider, Prescribed, Probe, Region};
+use deform_core::collider::Collider;
+
+use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
 use crate::corrected_gradient::CorrectedGradients;
 use crate::error::SphError;
 use crate::forces::{Fields, Group, Model, Plastic};
@@ -104,6 +106,10 @@ pub struct SphParams {
     pub cfl: f64,
     /// Newton settings of the implicit integrators.
     pub newton: NewtonParams,
+    /// How colliders act (default projection).
+    pub contact: Contact,
+    /// Penalty stiffness per particle, N/m (0: 10 × P-wave modulus × spacing).
+    pub penalty_stiffness: f64,
 }
 
 impl Default for SphParams {
@@ -117,6 +123,8 @@ impl Default for SphParams {
             damping: 0.0,
             cfl: 0.4,
             newton: NewtonParams::default(),
+            contact: Contact::Projection,
+            penalty_stiffness: 0.0,
         }
     }
 }
@@ -153,7 +161,7 @@ pub struct Boundary {
     /// Probes, reported in this order.
     pub probes: Vec<Probe>,
     /// Colliders, reported in this order.
-    pub colliders: Vec<PlaneCollider>,
+    pub colliders: Vec<Collider>,
     /// An initial velocity field v_c = amplitude (X_axis / length)^power on component
     /// `component` for non-fixed particles, added to the bodies' velocities (the bending
     /// test of the clamped bar): (component, axis, amplitude m/s, length m, power).
@@ -195,7 +203,7 @@ pub struct SphSolver {
     pub(crate) prescribed: Vec<Prescribed>,
     pub(crate) loads: Vec<(Vec<usize>, Vec<f64>, Load)>,
     pub(crate) probes: Vec<(String, Vec<usize>)>,
-    pub(crate) colliders: Vec<PlaneCollider>,
+    pub(crate) colliders: Vec<Collider>,
     pub(crate) collider_force: Vec<Vec3<f64>>,
     pub(crate) f_ext: Vec<Vec3<f64>>,
     pub(crate) time: f64,
@@ -210,7 +218,11 @@ pub struct SphSolver {
 
 impl SphSolver {
     /// Builds a solver. Fails on degenerate neighbourhoods, empty regions, bad params.
-    pub fn new(bodies: Vec<BodySpec>, params: SphParams, boundary: Boundary) -> Result<Self, SphError> {
+    pub fn new(
+        bodies: Vec<BodySpec>,
+        params: SphParams,
+        boundary: Boundary,
+    ) -> Result<Self, SphError> {
         let invalid = |name: &str, problem: String| SphError::Invalid {
             name: name.into(),
             problem,
@@ -219,10 +231,16 @@ impl SphSolver {
             return Err(invalid("bodies", "no body given".into()));
         }
         if !(params.hourglass >= 0.0 && params.hourglass.is_finite()) {
-            return Err(invalid("hourglass", format!("{} must be ≥ 0", params.hourglass)));
+            return Err(invalid(
+                "hourglass",
+                format!("{} must be ≥ 0", params.hourglass),
+            ));
         }
         if !(params.damping >= 0.0 && params.damping.is_finite()) {
-            return Err(invalid("damping", format!("{} must be ≥ 0 (1/s)", params.damping)));
+            return Err(invalid(
+                "damping",
+                format!("{} must be ≥ 0 (1/s)", params.damping),
+            ));
         }
         if !(params.cfl > 0.0 && params.cfl <= 1.0) {
             return Err(invalid("cfl", format!("{} must be in (0, 1]", params.cfl)));
@@ -235,10 +253,16 @@ impl SphSolver {
         let mut wave = 0.0f64;
         for b in &bodies {
             if !(b.density > 0.0 && b.density.is_finite()) {
-                return Err(invalid("density", format!("{} must be positive (kg/m³)", b.density)));
+                return Err(invalid(
+                    "density",
+                    format!("{} must be positive (kg/m³)", b.density),
+                ));
             }
             if b.particles.is_empty() {
-                return Err(invalid("particles", format!("body of `{}` has no particle", b.material_name)));
+                return Err(invalid(
+                    "particles",
+                    format!("body of `{}` has no particle", b.material_name),
+                ));
             }
             let start = x0.len();
             x0.extend_from_slice(&b.particles.position);
@@ -263,9 +287,18 @@ impl SphSolver {
         let min_spacing = sorted.first().copied().unwrap_or(1.0);
         let rule = match params.support {
             Support::Radius(h) if h > 0.0 && h.is_finite() => NeighbourRule::FixedRadius { h },
-            Support::Spacings(k) if k > 0.0 && k.is_finite() => NeighbourRule::FixedRadius { h: k * spacing },
-            Support::Report { factor, h_factor } if factor > 1.0 && h_factor > 1.0 => NeighbourRule::Report { factor, h_factor },
-            s => return Err(invalid("support", format!("{s:?}: radii and factors must be positive (factors > 1)"))),
+            Support::Spacings(k) if k > 0.0 && k.is_finite() => {
+                NeighbourRule::FixedRadius { h: k * spacing }
+            }
+            Support::Report { factor, h_factor } if factor > 1.0 && h_factor > 1.0 => {
+                NeighbourRule::Report { factor, h_factor }
+            }
+            s => {
+                return Err(invalid(
+                    "support",
+                    format!("{s:?}: radii and factors must be positive (factors > 1)"),
+                ))
+            }
         };
         let nl = NeighbourLists::build(&x0, rule);
         let cg = CorrectedGradients::build(&x0, &vol, &nl, params.kernel)?;
@@ -287,7 +320,9 @@ impl SphSolver {
         for r in &boundary.fixed {
             let sel = r.select(&x0);
             if sel.is_empty() {
-                return Err(SphError::EmptyRegion { name: format!("fixed {r:?}") });
+                return Err(SphError::EmptyRegion {
+                    name: format!("fixed {r:?}"),
+                });
             }
             for i in sel {
                 kin[i] = Kinematic::Fixed;
@@ -345,7 +380,10 @@ impl SphSolver {
         }
         if let Some((comp, axis, amp, len, pow)) = boundary.velocity_profile {
             if comp > 2 || axis > 2 || !(len > 0.0) {
-                return Err(invalid("velocity_profile", "component and axis in 0..3, length > 0".into()));
+                return Err(invalid(
+                    "velocity_profile",
+                    "component and axis in 0..3, length > 0".into(),
+                ));
             }
             for i in 0..n {
                 if kin[i] != Kinematic::Fixed {
@@ -495,8 +533,10 @@ impl SphSolver {
     }
 
     pub(crate) fn refresh_forces(&mut self) {
-        self.model.deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
-        self.model.forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.model
+            .deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.model
+            .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
         self.forces_valid = true;
     }
 
@@ -518,21 +558,15 @@ impl SphSolver {
 
     /// Adds penalty contact forces (explicit steps) to `f_ext` and the collider totals.
     fn add_penalty_forces(&mut self) {
-        if !self.colliders.iter().any(|c| c.contact == Contact::Penalty) {
+        if self.params.contact != Contact::Penalty || self.colliders.is_empty() {
             return;
         }
-        for (k, col) in self.colliders.iter().enumerate() {
-            if col.contact == Contact::Penalty {
-                self.collider_force[k] = Vec3::zeros();
-            }
-        }
-        for (f, i, _) in self.penalty_terms() {
+        self.collider_force
+            .iter_mut()
+            .for_each(|f| *f = Vec3::zeros());
+        for (f, i, _, c) in self.penalty_terms() {
             self.f_ext[i] += f;
-        }
-        let pens = self.penalty_terms();
-        let k = self.colliders.iter().position(|c| c.contact == Contact::Penalty).unwrap_or(0);
-        for (f, _, _) in pens {
-            self.collider_force[k] += f;
+            self.collider_force[c] += f;
         }
     }
 
@@ -564,32 +598,24 @@ impl SphSolver {
         }
     }
 
-    /// Projection contact with the plane colliders at time t (after the position update).
+    /// Projection contact with the colliders at time t (after the position update):
+    /// a particle inside is moved to the surface along the normal and its velocity
+    /// projected by the collider's boundary rule.
     pub(crate) fn project_colliders(&mut self, t: f64, dt: f64) {
-        for (c, (col, cf)) in self.colliders.iter().zip(self.collider_force.iter_mut()).enumerate() {
-            let _ = c;
-            if col.contact != Contact::Projection {
-                continue;
-            }
+        if self.params.contact != Contact::Projection {
+            return;
+        }
+        for (col, cf) in self.colliders.iter().zip(self.collider_force.iter_mut()) {
             *cf = Vec3::zeros();
-            let n = Vec3::from(col.normal).normalize();
-            let vc = Vec3::from(col.velocity);
-            let p = Vec3::from(col.point) + vc * t;
+            let state = col.state(t);
             for i in 0..self.x.len() {
                 if self.kin[i] != Kinematic::Free {
                     continue;
                 }
-                let d = (self.x[i] - p).dot(&n);
-                if d < 0.0 {
+                if let Some(c) = state.contact(&self.x[i]) {
                     let v_old = self.v[i];
-                    self.x[i] -= n * d;
-                    let rel = self.v[i] - vc;
-                    let vn = rel.dot(&n);
-                    let mut new_rel = if vn < 0.0 { rel - n * vn } else { rel };
-                    if col.sticky {
-                        new_rel = n * new_rel.dot(&n);
-                    }
-                    self.v[i] = vc + new_rel;
+                    self.x[i] -= c.normal * c.distance;
+                    self.v[i] = state.project(&self.v[i], &c);
                     if dt > 0.0 {
                         *cf += (self.v[i] - v_old) * (self.model.mass[i] / dt);
                     }
@@ -603,7 +629,9 @@ impl SphSolver {
             .x
             .par_iter()
             .zip(self.v.par_iter())
-            .position_any(|(x, v)| !(x.iter().all(|a| a.is_finite()) && v.iter().all(|a| a.is_finite())));
+            .position_any(|(x, v)| {
+                !(x.iter().all(|a| a.is_finite()) && v.iter().all(|a| a.is_finite()))
+            });
         if let Some(i) = bad {
             return Err(StepError::NonFinite {
                 particle: i,
@@ -615,7 +643,11 @@ impl SphSolver {
             if g.material.invertible() {
                 continue;
             }
-            if let Some(i) = g.range.clone().find(|&i| self.fields.fe[i].determinant() <= 0.0) {
+            if let Some(i) = g
+                .range
+                .clone()
+                .find(|&i| self.fields.fe[i].determinant() <= 0.0)
+            {
                 return Err(StepError::Inverted {
                     particle: i,
                     material: g.name.clone(),
@@ -659,11 +691,13 @@ impl SphSolver {
             });
         self.apply_kinematics(t, dt);
         self.project_colliders(t + dt, dt);
-        self.model.deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.model
+            .deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
         if let Some(pl) = self.plastic.as_mut() {
             self.stats.plastic_flowed = self.model.plastic_return(&mut self.fields, pl);
         }
-        self.model.forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.model
+            .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
         self.forces_valid = true;
     }
 }
@@ -735,7 +769,12 @@ impl Solver for SphSolver {
         d.momentum = mom.into();
         d.angular_momentum = ang.into();
         d.center_of_mass = (com / mt).into();
-        d.min_jacobian = self.fields.f.iter().map(|f| f.determinant()).fold(f64::INFINITY, f64::min);
+        d.min_jacobian = self
+            .fields
+            .f
+            .iter()
+            .map(|f| f.determinant())
+            .fold(f64::INFINITY, f64::min);
         d
     }
 
@@ -780,10 +819,14 @@ impl Solver for SphSolver {
                 let j = fe.determinant();
                 let sigma = self.fields.p[i] * fe.transpose() / j;
                 let dev = sigma - Mat3::identity() * (sigma.trace() / 3.0);
-                frame.von_mises.push((1.5 * dev.component_mul(&dev).sum()).sqrt());
                 frame
-                    .plastic_strain
-                    .push(self.plastic.as_ref().map_or(0.0, |p| p.state[i].plastic_strain));
+                    .von_mises
+                    .push((1.5 * dev.component_mul(&dev).sum()).sqrt());
+                frame.plastic_strain.push(
+                    self.plastic
+                        .as_ref()
+                        .map_or(0.0, |p| p.state[i].plastic_strain),
+                );
                 frame.material_id.push(g.material_id);
             }
         }

@@ -9,7 +9,9 @@ use deform_core::Vec3;
 use deform_sph::*;
 
 fn lcg(s: &mut u64) -> f64 {
-    *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *s = s
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     ((*s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
 }
 
@@ -35,8 +37,17 @@ fn forces_are_minus_energy_gradient() {
             hourglass: hg,
             ..Default::default()
         };
-        for mat in [fixed_corotated(1000.0, 0.3), neo_hookean(1000.0, 0.3)] {
-            let mut s = SphSolver::new(vec![body(set.clone(), mat, 10.0)], params.clone(), Boundary::default()).unwrap();
+        for mat in [
+            fixed_corotated(1000.0, 0.3),
+            neo_hookean(1000.0, 0.3),
+            local_neo_hookean(1000.0, 0.3),
+        ] {
+            let mut s = SphSolver::new(
+                vec![body(set.clone(), mat, 10.0)],
+                params.clone(),
+                Boundary::default(),
+            )
+            .unwrap();
             let mut seed = 7u64;
             let x: Vec<Vec3<f64>> = s
                 .rest_positions()
@@ -81,9 +92,18 @@ fn affine_motion_is_reproduced_and_costs_no_hourglass_energy() {
         hourglass: 1.0,
         ..Default::default()
     };
-    let mut s = SphSolver::new(vec![body(set, fixed_corotated(100.0, 0.2), 1.0)], params, Boundary::default()).unwrap();
+    let mut s = SphSolver::new(
+        vec![body(set, fixed_corotated(100.0, 0.2), 1.0)],
+        params,
+        Boundary::default(),
+    )
+    .unwrap();
     let a = deform_core::Mat3::new(1.1, 0.2, 0.0, -0.1, 0.9, 0.3, 0.05, 0.0, 1.2);
-    let x: Vec<Vec3<f64>> = s.rest_positions().iter().map(|p| a * p + Vec3::new(1.0, 2.0, 3.0)).collect();
+    let x: Vec<Vec3<f64>> = s
+        .rest_positions()
+        .iter()
+        .map(|p| a * p + Vec3::new(1.0, 2.0, 3.0))
+        .collect();
     s.set_positions(&x).unwrap();
     for f in s.deformation_gradients() {
         assert!((f - a).norm() < 1e-12);
@@ -116,7 +136,10 @@ fn bar8_free_face_force_is_ea_dx_over_l() {
             let s = bar8(mat, 0.002, params.clone());
             let f = free_face_force(&s);
             let expect = -2e-5;
-            assert!((f / expect - 1.0).abs() < 0.01, "free-face force {f} vs {expect}");
+            assert!(
+                (f / expect - 1.0).abs() < 0.01,
+                "free-face force {f} vs {expect}"
+            );
         }
     }
 }
@@ -150,9 +173,15 @@ fn bar8_explicit_frequency() {
     let (omega, _, xs) = bar8_frequency(Integrator::SymplecticEuler, 1e-4, 0.5);
     let expect = (1.0f64 / (4.0 * 100.0 * 1e-6 / 8.0)).sqrt();
     assert!((expect - 141.42).abs() < 0.01);
-    assert!((omega / expect - 1.0).abs() < 0.01, "ω = {omega} vs {expect}");
+    assert!(
+        (omega / expect - 1.0).abs() < 0.01,
+        "ω = {omega} vs {expect}"
+    );
     // Amplitude kept (symplectic, no damping).
-    let amp_end = xs[xs.len() - 400..].iter().map(|x| (x - 0.01).abs()).fold(0.0, f64::max);
+    let amp_end = xs[xs.len() - 400..]
+        .iter()
+        .map(|x| (x - 0.01).abs())
+        .fold(0.0, f64::max);
     assert!((amp_end / 2e-5 - 1.0).abs() < 0.02, "amplitude {amp_end}");
 }
 
@@ -162,20 +191,35 @@ fn bar8_implicit_frequency() {
     let (w_nm, _, xs) = bar8_frequency(Integrator::Newmark, 2e-3, 0.5);
     // Newmark average acceleration: frequency error ≈ −(ω dt)²/12 (−0.67 % here), no damping.
     assert!((w_nm / expect - 1.0).abs() < 0.01, "Newmark ω = {w_nm}");
-    let amp_end = xs[xs.len() - 50..].iter().map(|x| (x - 0.01).abs()).fold(0.0, f64::max);
-    assert!((amp_end / 2e-5 - 1.0).abs() < 0.02, "Newmark amplitude {amp_end}");
+    let amp_end = xs[xs.len() - 50..]
+        .iter()
+        .map(|x| (x - 0.01).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (amp_end / 2e-5 - 1.0).abs() < 0.02,
+        "Newmark amplitude {amp_end}"
+    );
     // Backward Euler at ω dt = 0.28: frequency atan(ω dt)/(ω dt) − 1 ≈ −2.7 %, heavy damping.
     let (w_be, t, xs) = bar8_frequency(Integrator::BackwardEuler, 2e-3, 0.2);
     let wdt = expect * 2e-3;
     let predicted = expect * wdt.atan() / wdt;
-    assert!((w_be / predicted - 1.0).abs() < 0.01, "BE ω = {w_be} vs {predicted}");
+    assert!(
+        (w_be / predicted - 1.0).abs() < 0.01,
+        "BE ω = {w_be} vs {predicted}"
+    );
     // Amplitude ratio per period: 1/sqrt(1 + (ω dt)²)^(steps per period).
     let period = 2.0 * std::f64::consts::PI / w_be;
     let k = t.iter().position(|&x| x >= period).unwrap();
-    let a1 = xs[k..2 * k].iter().map(|x| (x - 0.01).abs()).fold(0.0, f64::max);
+    let a1 = xs[k..2 * k]
+        .iter()
+        .map(|x| (x - 0.01).abs())
+        .fold(0.0, f64::max);
     let a0 = xs[..k].iter().map(|x| (x - 0.01).abs()).fold(0.0, f64::max);
     let ratio = a1 / a0;
     let predicted_ratio = (1.0 + wdt * wdt).powf(-0.5 * period / 2e-3);
     eprintln!("backward Euler: ω = {w_be:.3} rad/s ({:+.2} %), amplitude ratio per period {ratio:.3} (predicted {predicted_ratio:.3})", (w_be / expect - 1.0) * 100.0);
-    assert!((ratio / predicted_ratio - 1.0).abs() < 0.15, "{ratio} vs {predicted_ratio}");
+    assert!(
+        (ratio / predicted_ratio - 1.0).abs() < 0.15,
+        "{ratio} vs {predicted_ratio}"
+    );
 }

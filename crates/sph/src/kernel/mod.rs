@@ -72,7 +72,11 @@ mod tests {
     fn kernels_are_normalised_and_derivatives_match() {
         for k in [KernelKind::Cosine, KernelKind::CubicSpline] {
             for h in [0.3, 1.0, 2.5] {
-                assert!((integral(k, h) - 1.0).abs() < 1e-6, "{k:?} h={h}: {}", integral(k, h));
+                assert!(
+                    (integral(k, h) - 1.0).abs() < 1e-6,
+                    "{k:?} h={h}: {}",
+                    integral(k, h)
+                );
                 assert_eq!(k.w(h * 1.001, h), 0.0);
                 assert_eq!(k.dw(h * 1.001, h), 0.0);
                 for q in [0.1, 0.3, 0.5, 0.7, 0.95] {

@@ -21,11 +21,15 @@ impl Material<f64> for NeoHookean {
             return f64::INFINITY;
         }
         let lj = j.ln();
-        0.5 * self.mu * ((f.transpose() * f).trace() - 3.0) - self.mu * lj + 0.5 * self.lambda * lj * lj
+        0.5 * self.mu * ((f.transpose() * f).trace() - 3.0) - self.mu * lj
+            + 0.5 * self.lambda * lj * lj
     }
     fn first_piola(&self, f: &Mat3<f64>) -> Mat3<f64> {
         let j = f.determinant();
-        let fit = f.try_inverse().map(|m| m.transpose()).unwrap_or(Mat3::repeat(f64::NAN));
+        let fit = f
+            .try_inverse()
+            .map(|m| m.transpose())
+            .unwrap_or(Mat3::repeat(f64::NAN));
         (f - fit) * self.mu + fit * (self.lambda * j.ln())
     }
     fn first_piola_differential(&self, f: &Mat3<f64>, df: &Mat3<f64>) -> Mat3<f64> {
@@ -33,7 +37,9 @@ impl Material<f64> for NeoHookean {
         let fi = f.try_inverse().unwrap_or(Mat3::repeat(f64::NAN));
         let fit = fi.transpose();
         let tr = (fi * df).trace();
-        df * self.mu + (fit * df.transpose() * fit) * (self.mu - self.lambda * j.ln()) + fit * (self.lambda * tr)
+        df * self.mu
+            + (fit * df.transpose() * fit) * (self.mu - self.lambda * j.ln())
+            + fit * (self.lambda * tr)
     }
     fn p_wave_modulus(&self) -> f64 {
         self.lambda + 2.0 * self.mu
@@ -41,19 +47,41 @@ impl Material<f64> for NeoHookean {
 }
 
 pub fn lame(e: f64, nu: f64) -> (f64, f64) {
-    (e / (2.0 * (1.0 + nu)), e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)))
+    (
+        e / (2.0 * (1.0 + nu)),
+        e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+    )
 }
 
+/// The registry's `neo-hookean` (log J form).
 pub fn neo_hookean(e: f64, nu: f64) -> Arc<dyn Material<f64>> {
+    registry_law("neo-hookean", e, nu)
+}
+
+/// The test-local Neo-Hookean (checks the registry's against an independent copy).
+pub fn local_neo_hookean(e: f64, nu: f64) -> Arc<dyn Material<f64>> {
     let (mu, lambda) = lame(e, nu);
     Arc::new(NeoHookean { mu, lambda })
+}
+
+pub fn registry_law(name: &str, e: f64, nu: f64) -> Arc<dyn Material<f64>> {
+    deform_materials::registry()
+        .create::<f64>(
+            name,
+            Params::new()
+                .with("youngs_modulus", e)
+                .with("poisson_ratio", nu),
+        )
+        .unwrap()
 }
 
 pub fn fixed_corotated(e: f64, nu: f64) -> Arc<dyn Material<f64>> {
     deform_materials::registry()
         .create::<f64>(
             "fixed-corotated",
-            Params::new().with("youngs_modulus", e).with("poisson_ratio", nu),
+            Params::new()
+                .with("youngs_modulus", e)
+                .with("poisson_ratio", nu),
         )
         .unwrap()
 }
@@ -75,7 +103,10 @@ pub fn bar8(material: Arc<dyn Material<f64>>, stretch: f64, params: SphParams) -
     let l = 0.01;
     let set = ParticleSet::lattice([0.0; 3], [l; 3], l, Centering::Node).unwrap();
     let mut b = body(set, material, 100.0);
-    b.initial_deformation = Some(([[1.0 + stretch, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.0; 3]));
+    b.initial_deformation = Some((
+        [[1.0 + stretch, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [0.0; 3],
+    ));
     let boundary = Boundary {
         fixed: vec![Region::Box {
             min: [-1.0, -1.0, -1.0],
