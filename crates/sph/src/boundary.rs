@@ -17,6 +17,8 @@ pub enum Region {
         /// Upper corner, m.
         max: [f64; 3],
     },
+    /// Particles inside a scene shape (rest positions).
+    Shape(deform_core::scene::Shape),
     /// Particles within `radius` (m) of `center` (m).
     Sphere {
         /// Centre, m.
@@ -35,6 +37,7 @@ impl Region {
                 let tol = 1e-9 * (max[d] - min[d]).abs().max(1e-3);
                 x[d] >= min[d] - tol && x[d] <= max[d] + tol
             }),
+            Region::Shape(s) => s.contains([x.x, x.y, x.z]),
             Region::Sphere { center, radius } => {
                 (x - Vec3::new(center[0], center[1], center[2])).norm() <= radius * (1.0 + 1e-9)
             }

@@ -12,6 +12,7 @@
 //!   Kane, Marsden, Ortiz & West 2000, "Variational integrators and the Newmark
 //!   algorithm").
 //! * Linearised (the source report's eq. 12): backward Euler with one Newton solve.
+//!
 //! c is the mass-proportional damping coefficient (the damping force −c m v_{n+1} with
 //! v_{n+1} ≈ (x − x_n)/dt, also used with Newmark).
 //!
@@ -596,7 +597,7 @@ pub fn project_psd(c: &Mat9<f64>) -> Mat9<f64> {
     let eig = sym.symmetric_eigen();
     let mut d = eig.eigenvalues;
     d.iter_mut().for_each(|v| *v = v.max(0.0));
-    &eig.eigenvectors * Mat9::from_diagonal(&d) * eig.eigenvectors.transpose()
+    eig.eigenvectors * Mat9::from_diagonal(&d) * eig.eigenvectors.transpose()
 }
 
 impl SphSolver {

@@ -24,6 +24,9 @@
 //! linearised scheme) minimise the incremental potential by Newton ([`implicit`]).
 //! See `docs/sph.md` for the method, its sources and the validation results.
 
+// `!(x > 0)` is deliberate: NaN input must take the "invalid" branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod boundary;
 pub mod corrected_gradient;
 pub mod error;
@@ -33,6 +36,7 @@ pub mod kernel;
 pub mod kugelstadt2021_hourglass;
 pub mod neighbours;
 pub mod particles;
+pub mod scene;
 pub mod solver;
 
 pub use boundary::{Contact, Load, Prescribed, Probe, Region};

@@ -1,0 +1,348 @@
+//! Scene → [`SphSolver`]: the `[sph]` table ([`deform_core::scene::SphSection`]), the
+//! bodies, probes and colliders of a [`Scene`].
+
+use std::path::Path;
+
+use deform_core::collider::{self, Collider, Keyframe, Motion, Pose};
+use deform_core::material::MaterialRegistry;
+use deform_core::scene::sph::SphRegion;
+use deform_core::scene::{self, Scene, Shape, SphSection};
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
+use crate::error::SphError;
+use crate::implicit::LinearSolver;
+use crate::kernel::KernelKind;
+use crate::particles::{Centering, ParticleSet};
+use crate::solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, Support};
+
+fn bad(key: &str, problem: impl Into<String>) -> SphError {
+    SphError::Scene(format!("`sph.{key}` {}", problem.into()))
+}
+
+fn region(r: &SphRegion, key: &str) -> Result<Region, SphError> {
+    match (r.min, r.max, r.center, r.radius) {
+        (Some(min), Some(max), None, None) => Ok(Region::Box { min, max }),
+        (None, None, Some(center), Some(radius)) if radius > 0.0 => {
+            Ok(Region::Sphere { center, radius })
+        }
+        _ => Err(bad(
+            key,
+            "needs either min and max (a box) or center and a positive radius (a ball)",
+        )),
+    }
+}
+
+fn axis(s: &str, key: &str) -> Result<usize, SphError> {
+    match s {
+        "x" => Ok(0),
+        "y" => Ok(1),
+        "z" => Ok(2),
+        _ => Err(bad(
+            key,
+            format!("is `{s}`; expected \"x\", \"y\" or \"z\""),
+        )),
+    }
+}
+
+/// Solver settings from the `[sph]` table and `[simulation]`.
+pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
+    let mut p = SphParams {
+        gravity: scene.simulation.gravity,
+        ..Default::default()
+    };
+    if let Some(i) = &s.integrator {
+        p.integrator = Integrator::from_name(i).ok_or_else(|| {
+            bad(
+                "integrator",
+                format!("is `{i}`; expected \"symplectic-euler\", \"backward-euler\", \"newmark\" or \"linearised\""),
+            )
+        })?;
+    }
+    if let Some(k) = &s.kernel {
+        p.kernel = KernelKind::from_name(k).ok_or_else(|| {
+            bad(
+                "kernel",
+                format!("is `{k}`; expected \"cubic-spline\" or \"cosine\""),
+            )
+        })?;
+    }
+    let rule = s.neighbour_rule.as_deref().unwrap_or("fixed-radius");
+    p.support = match rule {
+        "fixed-radius" => match (s.support, s.support_radius) {
+            (Some(_), Some(_)) => {
+                return Err(bad("support", "and `sph.support_radius` are exclusive"))
+            }
+            (Some(k), None) => Support::Spacings(k),
+            (None, Some(h)) => Support::Radius(h),
+            (None, None) => Support::default(),
+        },
+        "report" => Support::Report {
+            factor: s.report_factor.unwrap_or(4.5),
+            h_factor: s.report_h_factor.unwrap_or(1.01),
+        },
+        other => {
+            return Err(bad(
+                "neighbour_rule",
+                format!("is `{other}`; expected \"fixed-radius\" or \"report\""),
+            ))
+        }
+    };
+    if let Some(a) = s.hourglass {
+        p.hourglass = a;
+    }
+    if let Some(c) = s.damping {
+        p.damping = c;
+    }
+    if let Some(c) = &s.contact {
+        p.contact = match c.as_str() {
+            "projection" => Contact::Projection,
+            "penalty" => Contact::Penalty,
+            _ => {
+                return Err(bad(
+                    "contact",
+                    format!("is `{c}`; expected \"projection\" or \"penalty\""),
+                ))
+            }
+        };
+    }
+    if let Some(k) = s.penalty_stiffness {
+        if !(k > 0.0) {
+            return Err(bad("penalty_stiffness", "must be positive (N/m)"));
+        }
+        p.penalty_stiffness = k;
+    }
+    if let Some(t) = s.newton_tolerance {
+        if !(t > 0.0 && t < 1.0) {
+            return Err(bad(
+                "newton_tolerance",
+                format!("is {t}; expected 0 < tolerance < 1"),
+            ));
+        }
+        p.newton.tolerance = t;
+    }
+    if let Some(n) = s.newton_max_iterations {
+        if n == 0 {
+            return Err(bad("newton_max_iterations", "must be at least 1"));
+        }
+        p.newton.max_iterations = n;
+    }
+    if let Some(b) = s.newton_strict {
+        p.newton.fail_on_no_convergence = b;
+    }
+    if let Some(l) = &s.linear_solver {
+        p.newton.linear = LinearSolver::from_name(l).ok_or_else(|| {
+            bad(
+                "linear_solver",
+                format!("is `{l}`; expected \"auto\", \"cholesky\" or \"cg\""),
+            )
+        })?;
+    }
+    if let Some(t) = s.cg_tolerance {
+        if !(t > 0.0 && t < 1.0) {
+            return Err(bad(
+                "cg_tolerance",
+                format!("is {t}; expected 0 < tolerance < 1"),
+            ));
+        }
+        p.newton.cg_tolerance = t;
+    }
+    if let Some(b) = s.line_search {
+        p.newton.line_search = b;
+    }
+    Ok(p)
+}
+
+fn lattice_in_shape(
+    shape: &Shape,
+    spacing: f64,
+    centering: Centering,
+) -> Result<ParticleSet, SphError> {
+    let (lo, hi) = shape
+        .bounding_box()
+        .ok_or_else(|| SphError::Scene("a body shape must be bounded".into()))?;
+    let set = ParticleSet::lattice(lo, hi, spacing, centering)?;
+    if matches!(shape, Shape::Box { .. }) {
+        return Ok(set);
+    }
+    let mut out = ParticleSet::default();
+    for (p, v) in set.position.iter().zip(&set.volume) {
+        if shape.contains([p.x, p.y, p.z]) {
+            out.position.push(*p);
+            // Inside a curved shape every point carries its lattice cell.
+            out.volume.push(*v);
+        }
+    }
+    Ok(out)
+}
+
+fn to_collider(c: &scene::ColliderSpec) -> Result<Collider, SphError> {
+    let r = c.shape.reference_point();
+    let shape = match c.shape {
+        Shape::Box { min, max } => collider::Shape::Box {
+            half_extents: std::array::from_fn(|d| 0.5 * (max[d] - min[d])),
+        },
+        Shape::Sphere { radius, .. } => collider::Shape::Sphere { radius },
+        Shape::Cylinder {
+            axis,
+            radius,
+            length,
+            ..
+        } => collider::Shape::Cylinder {
+            radius,
+            half_height: 0.5 * length,
+            axis,
+        },
+        Shape::HalfSpace { normal, .. } => collider::Shape::HalfSpace { normal },
+        Shape::Torus { .. } => {
+            return Err(SphError::Scene(format!(
+                "collider `{}`: torus colliders are not supported by the SPH solver",
+                c.name
+            )))
+        }
+    };
+    let quat = |rv: [f64; 3]| {
+        let q = UnitQuaternion::from_scaled_axis(Vector3::from(rv));
+        [q.w, q.i, q.j, q.k]
+    };
+    let motion = match &c.motion {
+        scene::Motion::Static => Motion::Static { pose: Pose::at(r) },
+        scene::Motion::Kinematic {
+            velocity,
+            angular_velocity,
+        } => Motion::Constant {
+            pose: Pose::at(r),
+            linear_velocity: *velocity,
+            angular_velocity: *angular_velocity,
+        },
+        scene::Motion::Keyframes(k) => Motion::Keyframed {
+            keyframes: k
+                .iter()
+                .map(|k| Keyframe {
+                    time: k.time,
+                    position: k.position,
+                    orientation: quat(k.rotation),
+                })
+                .collect(),
+        },
+    };
+    let boundary = match c.boundary {
+        scene::Boundary::Sticky => collider::Boundary::Sticky,
+        scene::Boundary::Slip => collider::Boundary::Slip,
+        scene::Boundary::Separate => collider::Boundary::Separate,
+    };
+    let col = Collider {
+        name: c.name.clone(),
+        shape,
+        motion,
+        boundary,
+        friction: c.friction,
+        reference_point: [0.0; 3],
+    };
+    col.validate()
+        .map_err(|e| SphError::Scene(format!("collider `{}`: {e:?}", c.name)))?;
+    Ok(col)
+}
+
+/// Builds the SPH solver of a scene. `registry` resolves the materials (built-ins and
+/// loaded plugins); relative point files are read from the scene file's directory.
+pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, SphError> {
+    let default = SphSection::default();
+    let s = scene.sph.as_ref().unwrap_or(&default);
+    let params = params(scene, s)?;
+    let materials = scene
+        .resolve_materials::<f64>(registry)
+        .map_err(|e| SphError::Scene(e.to_string()))?;
+    let centering = match s.centering.as_deref() {
+        None | Some("node") => Centering::Node,
+        Some("cell") => Centering::Cell,
+        Some(c) => {
+            return Err(bad(
+                "centering",
+                format!("is `{c}`; expected \"node\" or \"cell\""),
+            ))
+        }
+    };
+    let base = Path::new(&scene.origin).parent().unwrap_or(Path::new("."));
+    let f0 = s
+        .initial_deformation
+        .map(|f| (f, s.initial_deformation_anchor.unwrap_or([0.0; 3])));
+    for pts in &s.points {
+        if pts.body == 0 || pts.body > scene.bodies.len() {
+            return Err(bad(
+                "points.body",
+                format!(
+                    "is {}; expected a body number 1..={}",
+                    pts.body,
+                    scene.bodies.len()
+                ),
+            ));
+        }
+    }
+    let mut bodies = Vec::new();
+    for (k, b) in scene.bodies.iter().enumerate() {
+        if b.angular_velocity.is_some() {
+            return Err(SphError::Scene(format!(
+                "body {}: angular_velocity is not supported by the SPH solver",
+                k + 1
+            )));
+        }
+        let particles = match s.points.iter().find(|p| p.body == k + 1) {
+            Some(p) => ParticleSet::from_file(&base.join(&p.file), p.volume)?,
+            None => {
+                let h = s.spacing.ok_or_else(|| {
+                    bad("spacing", "is required to sample bodies on a lattice (m)")
+                })?;
+                lattice_in_shape(&b.shape, h, centering)?
+            }
+        };
+        let m = &scene.materials[b.material];
+        bodies.push(BodySpec {
+            particles,
+            material: materials[b.material].clone(),
+            material_name: m.name.clone(),
+            material_id: b.material as u32,
+            density: m.density,
+            velocity: b.velocity,
+            initial_deformation: f0,
+        });
+    }
+    let mut boundary = Boundary::default();
+    for r in &s.fixed {
+        boundary.fixed.push(region(r, "fixed")?);
+    }
+    for p in &s.prescribed {
+        boundary.prescribed.push(Prescribed {
+            region: region(&p.region, "prescribed")?,
+            velocity: p.velocity,
+            start: p.start.unwrap_or(0.0),
+            stop: p.stop.unwrap_or(f64::INFINITY),
+        });
+    }
+    for l in &s.load {
+        boundary.loads.push(Load {
+            region: region(&l.region, "load")?,
+            force: l.force,
+            release_time: l.release_time.unwrap_or(f64::INFINITY),
+        });
+    }
+    for p in &scene.probes {
+        boundary.probes.push(Probe {
+            name: p.name.clone(),
+            region: Region::Shape(p.region.clone()),
+        });
+    }
+    for c in &scene.colliders {
+        boundary.colliders.push(to_collider(c)?);
+    }
+    if let Some(vp) = &s.velocity_profile {
+        boundary.velocity_profile = Some((
+            axis(&vp.component, "velocity_profile.component")?,
+            axis(&vp.axis, "velocity_profile.axis")?,
+            vp.amplitude,
+            vp.length,
+            vp.power.unwrap_or(2.0),
+        ));
+    }
+    SphSolver::new(bodies, params, boundary)
+}
