@@ -521,3 +521,36 @@ fn a_body_resting_on_a_sticky_collider_weighs_m_g() {
         w[0].force[1] - weight
     );
 }
+
+#[test]
+fn volumes_from_grid_density_recover_the_lattice_volume() {
+    let dx = 1.0 / 32.0;
+    let h = dx / 2.0;
+    let mut body = cube_body([0.3; 3], [0.6; 3], dx);
+    body.volume = Volume::FromGridDensity;
+    let s = MpmSolver::new(
+        MpmParams::new([0.0; 3], [1.0; 3], dx),
+        jelly(1e4, 1e4),
+        vec![body],
+        vec![],
+        vec![],
+    )
+    .unwrap();
+    let p = s.particles();
+    let mut interior = 0;
+    for (x, v) in p.positions().iter().zip(p.rest_volumes()) {
+        if x.iter().all(|&c| c > 0.3 + 3.0 * dx && c < 0.6 - 3.0 * dx) {
+            interior += 1;
+            assert!(
+                (v / (h * h * h) - 1.0).abs() < 1e-12,
+                "V = {v}, h³ = {}",
+                h * h * h
+            );
+        } else {
+            // Near the surface the number density is lower: larger volumes.
+            assert!(*v >= h * h * h * (1.0 - 1e-12));
+        }
+    }
+    assert!(interior >= 343, "{interior} interior particles");
+    assert!((p.masses()[0] - 1000.0 * p.rest_volumes()[0]).abs() < 1e-15);
+}
