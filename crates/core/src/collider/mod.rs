@@ -20,10 +20,14 @@
 //! −v_n was removed: v_t ← v_t max(0, 1 + μ v_n / |v_t|) (Stomakhin et al. 2013, "A
 //! material point method for snow simulation", §8).
 
+pub mod mesh;
 mod motion;
+pub mod sdf;
 mod shape;
 
+pub use mesh::{MeshError, TriangleMesh};
 pub use motion::{Keyframe, Motion, Pose};
+pub use sdf::MeshSdf;
 pub use shape::Shape;
 
 use nalgebra::{UnitQuaternion, Vector3};

@@ -1,10 +1,14 @@
 //! Collider geometry in the collider's local frame: signed distance φ (negative inside
 //! the solid) and the outward unit normal ∇φ.
 
+use std::sync::Arc;
+
 use nalgebra::Vector3;
 
+use super::sdf::MeshSdf;
+
 /// A rigid solid, described in its local frame (origin = the collider's position).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     /// The solid half-space {x : n·x ≤ 0}: the plane through the origin with outward
     /// normal `normal` (need not be unit length; the material lives on the side it
@@ -32,6 +36,12 @@ pub enum Shape {
         /// Axis direction (need not be unit length).
         axis: [f64; 3],
     },
+    /// A triangle mesh, through its sampled signed distance field (mesh coordinates
+    /// are the local frame; see [`super::sdf`]).
+    Mesh {
+        /// The field.
+        sdf: Arc<MeshSdf>,
+    },
 }
 
 impl Shape {
@@ -50,7 +60,7 @@ impl Shape {
                 half_height,
                 axis: unit(axis),
             },
-            s => s,
+            ref s => s.clone(),
         }
     }
 
@@ -91,6 +101,7 @@ impl Shape {
                 pos("half_height", half_height)?;
                 dir("axis", axis)
             }
+            Shape::Mesh { .. } => Ok(()),
         }
     }
 
@@ -164,6 +175,7 @@ impl Shape {
                     (dh, ea)
                 }
             }
+            Shape::Mesh { ref sdf } => sdf.signed_distance(p),
         }
     }
 }
@@ -221,17 +233,17 @@ mod tests {
         let b = Shape::Box {
             half_extents: [1.0, 2.0, 3.0],
         };
-        check(b, [0.5, -1.9, 0.0], -0.1, [0.0, -1.0, 0.0]);
-        check(b, [4.0, 6.0, 0.0], 5.0, [0.6, 0.8, 0.0]);
-        check(b, [-1.5, 0.0, 0.0], 0.5, [-1.0, 0.0, 0.0]);
+        check(b.clone(), [0.5, -1.9, 0.0], -0.1, [0.0, -1.0, 0.0]);
+        check(b.clone(), [4.0, 6.0, 0.0], 5.0, [0.6, 0.8, 0.0]);
+        check(b.clone(), [-1.5, 0.0, 0.0], 0.5, [-1.0, 0.0, 0.0]);
         let c = Shape::Cylinder {
             radius: 1.0,
             half_height: 2.0,
             axis: [0.0, 0.0, 5.0],
         };
-        check(c, [0.5, 0.0, 0.0], -0.5, [1.0, 0.0, 0.0]);
-        check(c, [0.0, 0.1, -1.9], -0.1, [0.0, 0.0, -1.0]);
-        check(c, [0.0, 4.0, 6.0], 5.0, [0.0, 0.6, 0.8]);
+        check(c.clone(), [0.5, 0.0, 0.0], -0.5, [1.0, 0.0, 0.0]);
+        check(c.clone(), [0.0, 0.1, -1.9], -0.1, [0.0, 0.0, -1.0]);
+        check(c.clone(), [0.0, 4.0, 6.0], 5.0, [0.0, 0.6, 0.8]);
     }
 
     #[test]
