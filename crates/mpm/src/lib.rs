@@ -44,6 +44,7 @@
 
 pub mod bench;
 mod cfl;
+pub mod checkpoint;
 mod error;
 mod g2p;
 mod grid;
@@ -54,11 +55,14 @@ mod parallel;
 mod params;
 mod particles;
 mod plastic;
+mod pushout;
 pub mod reference;
 pub mod scene;
 mod solver;
 mod stress;
+mod tools;
 
+pub use checkpoint::CheckpointError;
 pub use deform_core::collider::{Boundary, Collider, Keyframe, Motion, Pose, Shape};
 pub use error::MpmError;
 pub use params::{Body, Kernel, MaterialGroup, MpmParams, Probe, Transfer, Volume, Wall};

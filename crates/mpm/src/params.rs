@@ -76,6 +76,11 @@ pub struct MpmParams {
     /// Particles are physically re-ordered by grid block every this many steps (≥ 1).
     /// Default 8. (They are binned by block every step regardless.)
     pub sort_every: usize,
+    /// After G2P, move particles that ended inside a *moving* collider (motion not
+    /// static) back to its surface and project their velocity (`pushout.rs`); the
+    /// impulse goes into that collider's wrench. Default true. Static colliders keep
+    /// the grid condition only.
+    pub particle_pushout: bool,
 }
 
 impl MpmParams {
@@ -96,6 +101,7 @@ impl MpmParams {
             wall_friction: 0.0,
             threads: None,
             sort_every: 8,
+            particle_pushout: true,
         }
     }
 

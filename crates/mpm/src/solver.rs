@@ -20,11 +20,11 @@ use crate::particles::Particles;
 use crate::plastic::plastic_pass;
 
 #[derive(Clone, Debug)]
-struct ProbeState {
-    probe: Probe,
-    ids: Vec<u32>,
-    momentum_before: [f64; 3],
-    force: [f64; 3],
+pub(crate) struct ProbeState {
+    pub(crate) probe: Probe,
+    pub(crate) ids: Vec<u32>,
+    pub(crate) momentum_before: [f64; 3],
+    pub(crate) force: [f64; 3],
 }
 
 /// An MLS-MPM solver over a sparse block grid, generic over the scalar (`f32`, `f64`).
@@ -32,26 +32,28 @@ struct ProbeState {
 /// Build it with [`MpmSolver::new`], advance it with [`Solver::step`]; everything it
 /// reports is `f64` and SI.
 pub struct MpmSolver<T: Real> {
-    params: MpmParams,
-    materials: Vec<MaterialGroup<T>>,
-    invertible: Vec<bool>,
-    plastic: Vec<bool>,
-    any_plastic: bool,
-    parts: Particles<T>,
-    grid: Grid<T>,
-    colliders: Vec<Collider>,
-    collider_states: Vec<ColliderState>,
-    wrenches: Vec<Wrench>,
-    wall_wrench: Wrench,
-    partials: Vec<Partial>,
-    probes: Vec<ProbeState>,
-    time: f64,
-    steps: u64,
-    vmax: f64,
-    c_wave: f64,
-    flowed: usize,
+    pub(crate) params: MpmParams,
+    pub(crate) materials: Vec<MaterialGroup<T>>,
+    pub(crate) invertible: Vec<bool>,
+    pub(crate) plastic: Vec<bool>,
+    pub(crate) any_plastic: bool,
+    pub(crate) parts: Particles<T>,
+    pub(crate) grid: Grid<T>,
+    pub(crate) colliders: Vec<Collider>,
+    pub(crate) collider_states: Vec<ColliderState>,
+    pub(crate) wrenches: Vec<Wrench>,
+    pub(crate) wall_wrench: Wrench,
+    pub(crate) partials: Vec<Partial>,
+    pub(crate) probes: Vec<ProbeState>,
+    pub(crate) time: f64,
+    pub(crate) steps: u64,
+    pub(crate) vmax: f64,
+    pub(crate) c_wave: f64,
+    pub(crate) flowed: usize,
     pool: Option<Arc<rayon::ThreadPool>>,
     timings: PhaseTimes,
+    /// Scratch of the particle push-out (`pushout.rs`).
+    pub(crate) pushout_partials: Vec<[f64; 6]>,
 }
 
 /// Cumulative wall-clock seconds spent in each phase of the step since construction
@@ -326,6 +328,7 @@ impl<T: Real> MpmSolver<T> {
             flowed: 0,
             pool,
             timings: PhaseTimes::default(),
+            pushout_partials: Vec::new(),
         })
     }
 
@@ -490,6 +493,17 @@ impl<T: Real> MpmSolver<T> {
             hi: Vec3::from(p.domain_max).map(T::lit),
         };
         let res = g2p::<T, K, AUX>(&self.grid, &mut self.parts, &setup);
+        if p.particle_pushout {
+            crate::pushout::push_out(
+                &mut self.parts,
+                &self.colliders,
+                &self.collider_states,
+                dt,
+                p.dx,
+                &mut self.pushout_partials,
+                &mut self.wrenches,
+            );
+        }
         self.timings.g2p += lap();
         self.flowed = if self.any_plastic {
             let parts = &mut self.parts;
