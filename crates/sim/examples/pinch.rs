@@ -29,7 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
-    pool.install(|| -> Result<(), Box<dyn std::error::Error>> {
+    pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         let mut sim = Simulation::load(&scene)?;
         sim.set_realtime(true);
         let left = sim.tool_index("left_finger").ok_or("no left_finger")?;
@@ -83,4 +83,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         Ok(())
     })
+    .map_err(|e| e as Box<dyn std::error::Error>)
 }

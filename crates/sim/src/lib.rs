@@ -52,9 +52,9 @@ pub enum SimError {
     /// The solver refused the scene's contents.
     #[error(transparent)]
     Solver(#[from] MpmError),
-    /// Something in the scene this API does not support.
-    #[error("{0}")]
-    Unsupported(String),
+    /// The scene could not become an MPM solver.
+    #[error(transparent)]
+    Build(#[from] deform_mpm::scene::SceneBuildError),
     /// A step failed (the state is that of the last good step).
     #[error(transparent)]
     Step(#[from] StepError),

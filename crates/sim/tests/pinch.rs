@@ -89,12 +89,12 @@ fn grid_contact_alone_lets_particles_into_the_fingers() {
     // velocity blends nodes inside and outside the finger).
     let scene = deform_core::scene::Scene::parse(&common::pinch_scene(0.004, 2), "p.toml").unwrap();
     let registry = deform_materials::registry();
-    let mut solver = deform_sim::build::solver(&scene, &registry).unwrap();
-    let _ = &mut solver;
-    let mut params = solver.params().clone();
+    let mut params = deform_sim::build::params(&scene).unwrap();
     params.particle_pushout = false;
-    let materials = solver.materials().to_vec();
-    drop(solver);
+    let materials = deform_sim::build::solver(&scene, &registry)
+        .unwrap()
+        .materials()
+        .to_vec();
     let bodies: Vec<deform_mpm::Body> = scene
         .bodies
         .iter()
