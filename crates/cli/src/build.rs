@@ -19,9 +19,8 @@ pub fn registry(scene: &Scene) -> Result<MaterialRegistry, CliError> {
 pub fn solver(scene: &Scene, registry: &MaterialRegistry) -> Result<Box<dyn Solver>, CliError> {
     match scene.simulation.solver {
         SolverKind::Mpm => deform_mpm::scene::build(scene, registry).map_err(CliError::input),
-        SolverKind::Sph => Err(CliError::input(format!(
-            "{}: solver = \"sph\" cannot be run from a scene file yet",
-            scene.origin
-        ))),
+        SolverKind::Sph => deform_sph::scene::build(scene, registry)
+            .map(|s| Box::new(s) as Box<dyn Solver>)
+            .map_err(CliError::input),
     }
 }

@@ -48,14 +48,27 @@ impl ParticleSet {
         spacing: f64,
         centering: Centering,
     ) -> Result<Self, SphError> {
-        if !(spacing.is_finite() && spacing > 0.0) {
-            return Err(SphError::Invalid {
-                name: "spacing".into(),
-                problem: format!("{spacing} must be a positive length in m"),
-            });
+        Self::lattice_per_axis(lo, hi, [spacing; 3], centering)
+    }
+
+    /// A lattice with a spacing per axis (m), otherwise as [`ParticleSet::lattice`].
+    pub fn lattice_per_axis(
+        lo: [f64; 3],
+        hi: [f64; 3],
+        spacing3: [f64; 3],
+        centering: Centering,
+    ) -> Result<Self, SphError> {
+        for spacing in spacing3 {
+            if !(spacing.is_finite() && spacing > 0.0) {
+                return Err(SphError::Invalid {
+                    name: "spacing".into(),
+                    problem: format!("{spacing} must be a positive length in m"),
+                });
+            }
         }
         let mut axes: Vec<Vec<(f64, f64)>> = Vec::new();
         for d in 0..3 {
+            let spacing = spacing3[d];
             let len = hi[d] - lo[d];
             if !(len.is_finite() && len > 0.0) {
                 return Err(SphError::Invalid {

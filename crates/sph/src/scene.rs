@@ -155,13 +155,13 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
 
 fn lattice_in_shape(
     shape: &Shape,
-    spacing: f64,
+    spacing: [f64; 3],
     centering: Centering,
 ) -> Result<ParticleSet, SphError> {
     let (lo, hi) = shape
         .bounding_box()
         .ok_or_else(|| SphError::Scene("a body shape must be bounded".into()))?;
-    let set = ParticleSet::lattice(lo, hi, spacing, centering)?;
+    let set = ParticleSet::lattice_per_axis(lo, hi, spacing, centering)?;
     if matches!(shape, Shape::Box { .. }) {
         return Ok(set);
     }
@@ -290,9 +290,19 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
         let particles = match s.points.iter().find(|p| p.body == k + 1) {
             Some(p) => ParticleSet::from_file(&base.join(&p.file), p.volume)?,
             None => {
-                let h = s.spacing.ok_or_else(|| {
-                    bad("spacing", "is required to sample bodies on a lattice (m)")
-                })?;
+                let h = match (s.spacing, s.spacing_per_axis) {
+                    (Some(h), None) => [h; 3],
+                    (None, Some(h)) => h,
+                    (Some(_), Some(_)) => {
+                        return Err(bad("spacing", "and `sph.spacing_per_axis` are exclusive"))
+                    }
+                    (None, None) => {
+                        return Err(bad(
+                            "spacing",
+                            "is required to sample bodies on a lattice (m)",
+                        ))
+                    }
+                };
                 lattice_in_shape(&b.shape, h, centering)?
             }
         };

@@ -108,6 +108,8 @@ pub struct SphSection {
     pub kernel: Option<String>,
     /// Lattice spacing of the bodies, m.
     pub spacing: Option<f64>,
+    /// Lattice spacing per axis, m (instead of `spacing`; e.g. the report's 40 × 10 × 10 bar).
+    pub spacing_per_axis: Option<[f64; 3]>,
     /// `node` (default) or `cell`.
     pub centering: Option<String>,
     /// `fixed-radius` (default) or `report`.
