@@ -1,0 +1,84 @@
+//! Validation against closed forms: quick ones run in CI, long ones are ignored (run
+//! with `cargo test -p deform-sph --release --test validation -- --ignored --nocapture`).
+
+mod common;
+
+use common::*;
+use deform_core::solver::Solver;
+use deform_sph::validation::*;
+use deform_sph::*;
+
+#[test]
+fn bar8_large_stretch_neo_hookean_is_stable() {
+    for stretch in [0.2, 1.0] {
+        let mut s = bar8(neo_hookean(100.0, 0.0), stretch, SphParams::default());
+        let e0 = {
+            let d = s.diagnostics();
+            d.kinetic_energy + d.elastic_energy
+        };
+        let mut jmin = f64::INFINITY;
+        let mut energy = Vec::new();
+        for _ in 0..10000 {
+            s.step(1e-4).unwrap();
+            let d = s.diagnostics();
+            jmin = jmin.min(d.min_jacobian);
+            energy.push(d.kinetic_energy + d.elastic_energy);
+        }
+        // Symplectic Euler's energy oscillates within a band of O(ω dt); it must not drift:
+        // the band of the last 2000 steps stays within that of the first 2000.
+        let first = energy[..2000].iter().fold(0.0f64, |a, &b| a.max(b));
+        let last = energy[8000..].iter().fold(0.0f64, |a, &b| a.max(b));
+        eprintln!(
+            "stretch {stretch} L: min J {jmin:.4}, band max first/initial {:.5}, last/first {:.6}",
+            first / e0,
+            last / first
+        );
+        assert!(jmin > 0.0);
+        assert!(
+            last <= first * (1.0 + 1e-3),
+            "energy grew: {last} vs {first}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "long study (~1 min): the 4000-particle bar against the triangle-wave series"]
+fn bar4000_small_matches_series() {
+    let (dp, da, dev, wall, steps) = bar4000(0.002, Integrator::SymplecticEuler, None).unwrap();
+    eprintln!("explicit: period {:+.2} %, amplitude {:+.2} %, max deviation {:.2} of ε0 L, {wall:.1} s wall, {steps} steps", dp * 100.0, da * 100.0, dev);
+    assert!(dp.abs() < 0.03 && da.abs() < 0.05);
+}
+
+#[test]
+#[ignore = "long study: the clamped bar of BENCH.md, longitudinal"]
+fn clamped_bar_longitudinal() {
+    let f = clamped_bar(false, 5e-5, 0.1).unwrap();
+    eprintln!(
+        "longitudinal {f:.3} Hz ({:+.2} % vs 15.855)",
+        (f / 15.855 - 1.0) * 100.0
+    );
+    assert!((f / 15.855 - 1.0).abs() < 0.01);
+}
+
+#[test]
+#[ignore = "long study: the clamped bar of BENCH.md, bending"]
+fn clamped_bar_bending() {
+    let f = clamped_bar(true, 5e-5, 0.1).unwrap();
+    eprintln!(
+        "bending {f:.4} Hz ({:+.2} % vs 1.0182)",
+        (f / 1.0182 - 1.0) * 100.0
+    );
+    assert!((f / 1.0182 - 1.0).abs() < 0.01);
+}
+
+#[test]
+#[ignore = "long study: cantilever convergence against Euler–Bernoulli"]
+fn cantilever_euler_bernoulli() {
+    for n in [2, 3, 4] {
+        let (d, eb) = cantilever_static(1.0, 0.1, n).unwrap();
+        eprintln!(
+            "n_across {n}: tip {d:.5} m, Euler–Bernoulli {eb:.5} m, {:+.2} %",
+            (d / eb - 1.0) * 100.0
+        );
+    }
+}
