@@ -9,8 +9,8 @@ use deform_core::Vec3;
 pub enum Region {
     /// Every particle.
     All,
-    /// Particles with min ≤ X ≤ max componentwise (m; a small tolerance of 1e−9 of the
-    /// box size keeps lattice points that sit on a face).
+    /// Particles with min ≤ X ≤ max componentwise (m; a tolerance of 1e−9 × max(1, |bound|)
+    /// keeps lattice points that sit on a face).
     Box {
         /// Lower corner, m.
         min: [f64; 3],
@@ -34,8 +34,8 @@ impl Region {
         match self {
             Region::All => true,
             Region::Box { min, max } => (0..3).all(|d| {
-                let tol = 1e-9 * (max[d] - min[d]).abs().max(1e-3);
-                x[d] >= min[d] - tol && x[d] <= max[d] + tol
+                let tol = |b: f64| 1e-9 * b.abs().max(1.0);
+                x[d] >= min[d] - tol(min[d]) && x[d] <= max[d] + tol(max[d])
             }),
             Region::Shape(s) => s.contains([x.x, x.y, x.z]),
             Region::Sphere { center, radius } => {
