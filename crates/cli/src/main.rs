@@ -7,6 +7,7 @@ mod commands;
 mod driver;
 mod error;
 mod progress;
+mod validate;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +32,10 @@ enum Command {
     Curves(commands::curves::CurvesArgs),
     /// List the material models, or describe one.
     Materials(commands::materials::MaterialsArgs),
+    /// Run the analytic validation cases; table, validation.md/.json and plots.
+    Validate(commands::validate::ValidateArgs),
+    /// Error against run time (bar wave sweep, Pareto front), scaling, peak memory.
+    Bench(commands::bench::BenchArgs),
 }
 
 fn main() {
@@ -40,6 +45,8 @@ fn main() {
         Command::Check(a) => commands::check::run(a),
         Command::Curves(a) => commands::curves::run(a),
         Command::Materials(a) => commands::materials::run(a),
+        Command::Validate(a) => commands::validate::run(a),
+        Command::Bench(a) => commands::bench::run(a),
     };
     if let Err(e) = result {
         eprintln!("{}", e.report());

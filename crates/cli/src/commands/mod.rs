@@ -1,6 +1,8 @@
 //! One file per subcommand.
 
+pub mod bench;
 pub mod check;
 pub mod curves;
 pub mod materials;
 pub mod run;
+pub mod validate;
