@@ -285,3 +285,30 @@ fn default_scene_runs_without_a_file() {
     assert_no_temporaries(&o);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn f32_precision_runs_the_same_scene() {
+    let dir = scratch("f32");
+    let p = bench_small(&dir, "0.01", "0.01", "");
+    let text = replace(
+        &std::fs::read_to_string(&p).unwrap(),
+        "dt = 1e-4",
+        "dt = 1e-4\nprecision = \"f32\"",
+    );
+    std::fs::write(&p, text).unwrap();
+    let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--threads", "1"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let o = dir.join("out");
+    assert_eq!(read_summary(&o)["precision"], "f32");
+    let (_, rows) = read_series(&o.join("series.csv"));
+    assert_eq!(rows.len(), 100);
+    let mass = 1000.0 * (1.0f64 / 128.0).powi(3) * 17576.0;
+    let vy = -1.0 - 100.0 * 1e-4 * 9.81;
+    // Single precision: the free-fall answer to f32 round-off.
+    assert!(
+        (rows[99][6] / mass - vy).abs() < 1e-5 * vy.abs(),
+        "{}",
+        rows[99][6] / mass
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

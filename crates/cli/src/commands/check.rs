@@ -118,7 +118,7 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             b.particles_per_cell[2],
             b.velocity
         );
-        if n == 0 {
+        if n == 0 && dx.is_finite() {
             warnings.push(format!(
                 "body {} has no particles (smaller than the particle spacing)",
                 i + 1
@@ -148,7 +148,14 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             v_max = v_max.max(norm(velocity) + norm(angular_velocity) * radius);
         }
     }
-    println!("particles: {particles}");
+    if dx.is_finite() {
+        println!("particles: {particles}");
+    } else {
+        println!(
+            "particles: sampled by the {:?} solver (no [mpm] grid)",
+            sim.solver
+        );
+    }
 
     let precision_scale = if sim.precision == Precision::F64 {
         1.0

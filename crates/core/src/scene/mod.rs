@@ -226,8 +226,18 @@ impl MaterialSpec {
         &self,
         registry: &MaterialRegistry,
     ) -> Result<Arc<dyn Material<T>>, SceneError> {
+        let name = self.model_name();
+        let mut params = self.params.clone();
+        // The scene's density becomes the law's `density` parameter when the model's
+        // schema has one, so `Material::density` agrees with the scene.
+        let takes_density = registry
+            .get(&name)
+            .is_ok_and(|f| f.info().params.iter().any(|p| p.name == "density"));
+        if takes_density && !params.contains("density") {
+            params.insert("density", self.density);
+        }
         registry
-            .create::<T>(&self.model_name(), self.params.clone())
+            .create::<T>(&name, params)
             .map_err(|error| self.locate(error))
     }
 
