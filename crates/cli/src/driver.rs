@@ -53,6 +53,63 @@ pub struct RunInfo {
     pub scene_name: String,
     /// Worker threads.
     pub threads: usize,
+    /// `--checkpoint-every`: simulated seconds between checkpoints.
+    pub checkpoint_every: Option<f64>,
+    /// Where checkpoints go (the output directory).
+    pub checkpoint_dir: std::path::PathBuf,
+}
+
+/// Checkpoint file header: the format of `deform_sim::Simulation::save_checkpoint`
+/// (magic, version, scene hash), followed by the solver's state.
+const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
+const CHECKPOINT_VERSION: u32 = 1;
+
+/// Writes `solver`'s checkpoint to `path` (through `path.tmp` and a rename).
+pub fn write_checkpoint(
+    solver: &dyn Solver,
+    scene: &Scene,
+    path: &std::path::Path,
+) -> Result<(), String> {
+    let mut out = Vec::new();
+    out.extend_from_slice(&CHECKPOINT_MAGIC);
+    out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(scene.hash.len() as u32).to_le_bytes());
+    out.extend_from_slice(scene.hash.as_bytes());
+    if !solver.save_state(&mut out) {
+        return Err("this solver cannot write checkpoints".into());
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    std::fs::write(&tmp, &out)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Restores a checkpoint written by [`write_checkpoint`] (or deform-sim) for `scene`.
+pub fn restore_checkpoint(
+    solver: &mut dyn Solver,
+    scene: &Scene,
+    bytes: &[u8],
+) -> Result<(), String> {
+    if bytes.len() < 16 || bytes[..8] != CHECKPOINT_MAGIC {
+        return Err("not a deform checkpoint".into());
+    }
+    let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+    if version != CHECKPOINT_VERSION {
+        return Err(format!(
+            "checkpoint format {version}, this build reads {CHECKPOINT_VERSION}"
+        ));
+    }
+    let n = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+    let hash = bytes.get(16..16 + n).ok_or("truncated checkpoint header")?;
+    if hash != scene.hash.as_bytes() {
+        return Err(format!(
+            "checkpoint was written for scene {}, not this one ({})",
+            String::from_utf8_lossy(hash),
+            scene.hash
+        ));
+    }
+    solver.restore_state(&bytes[16 + n..])
 }
 
 /// Runs `solver` to the scene's end time, writing into `out`.
@@ -80,10 +137,18 @@ pub fn run(
     let mut steps: u64 = 0;
     // Fixed dt: exactly n = round(end_time / dt) steps of dt (no shortened last step,
     // so the discrete answers of `shared/BENCH.md` hold).
+    // (A resumed run counts the steps already taken; real-time mode picks dt itself.)
     let fixed_steps = match sim.dt {
-        TimeStep::Fixed(dt) => Some(((end_time / dt) - 1e-9).ceil().max(1.0) as u64),
+        TimeStep::Fixed(_) if sim.realtime => None,
+        TimeStep::Fixed(dt) => Some(
+            (((end_time / dt) - 1e-9).ceil().max(1.0) as u64)
+                .saturating_sub((solver.time() / dt).round() as u64),
+        ),
         TimeStep::Auto => None,
     };
+    let mut next_checkpoint = info
+        .checkpoint_every
+        .map(|e| ((solver.time() / e).floor() + 1.0) * e);
 
     solver.frame(&mut frame);
     out.write_frame(solver.time(), &frame)?;
@@ -106,6 +171,7 @@ pub fn run(
             break;
         }
         let dt = match sim.dt {
+            TimeStep::Fixed(_) if sim.realtime => solver.stable_dt().min(end_time - t),
             TimeStep::Fixed(dt) => dt,
             // The solver's stable dt already includes the scene's CFL number.
             TimeStep::Auto => solver.stable_dt().min(end_time - t),
@@ -121,6 +187,17 @@ pub fn run(
         }
         steps += 1;
         let t = solver.time();
+        if let (Some(due), Some(every)) = (next_checkpoint, info.checkpoint_every) {
+            if t >= due * (1.0 - 1e-12) {
+                let path = info
+                    .checkpoint_dir
+                    .join(format!("checkpoint_{t:.6}s.bin"));
+                if let Err(e) = write_checkpoint(&*solver, scene, &path) {
+                    progress.println(&format!("checkpoint not written: {e}"));
+                }
+                next_checkpoint = Some(((t / every).floor() + 1.0) * every);
+            }
+        }
 
         if steps % series_every == 0 {
             let d = solver.diagnostics();

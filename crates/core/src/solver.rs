@@ -146,4 +146,16 @@ pub trait Solver: Send {
     fn probe_readings(&self, out: &mut Vec<ProbeReading>);
     /// Fills `frame` with the current particle fields.
     fn frame(&self, frame: &mut FrameData);
+    /// Appends the complete state (for a bit-identical continuation) to `out`; returns
+    /// false, writing nothing, if this solver cannot checkpoint.
+    fn save_state(&self, out: &mut Vec<u8>) -> bool {
+        let _ = out;
+        false
+    }
+    /// Restores a state written by [`Solver::save_state`] of a solver built from the
+    /// same scene; on error the state is unchanged.
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let _ = bytes;
+        Err("this solver cannot restore checkpoints".into())
+    }
 }

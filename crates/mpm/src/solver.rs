@@ -752,6 +752,15 @@ impl<T: Real> MpmSolver<T> {
 }
 
 impl<T: Real> Solver for MpmSolver<T> {
+    fn save_state(&self, out: &mut Vec<u8>) -> bool {
+        MpmSolver::save_state(self, out);
+        true
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        MpmSolver::restore_state(self, bytes).map_err(|e| e.to_string())
+    }
+
     fn particle_count(&self) -> usize {
         self.parts.len()
     }

@@ -31,6 +31,14 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+    /// Write a checkpoint (`checkpoint_<step>.bin` in the output directory) every this
+    /// many simulated seconds.
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint_every: Option<f64>,
+    /// Restore this checkpoint (written by a run of the same scene) and continue from it,
+    /// bit-identically to a run that never stopped.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
 }
 
 /// Loads the scene file, or the built-in default: (scene, name for messages).
@@ -61,6 +69,19 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         .map_err(|e| CliError::run(format!("cannot start {threads} worker threads: {e}")))?;
     let registry = build::registry(&scene)?;
     let mut solver = pool.install(|| build::solver(&scene, &registry))?;
+    if let Some(every) = args.checkpoint_every {
+        if !(every.is_finite() && every > 0.0) {
+            return Err(CliError::input(format!(
+                "--checkpoint-every must be > 0 s, got {every}"
+            )));
+        }
+    }
+    if let Some(path) = &args.resume {
+        let bytes =
+            std::fs::read(path).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+        driver::restore_checkpoint(solver.as_mut(), &scene, &bytes)
+            .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    }
     let dir = args.out.clone().unwrap_or_else(|| scene.output.dir.clone());
     let mut out = RunOutput::create(&dir, &scene.output.fields, &scene.extra_series_columns())
         .map_err(CliError::run)?;
@@ -88,6 +109,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     let info = driver::RunInfo {
         scene_name: name,
         threads,
+        checkpoint_every: args.checkpoint_every,
+        checkpoint_dir: dir.clone(),
     };
     let outcome = pool
         .install(|| {

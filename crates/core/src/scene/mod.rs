@@ -72,6 +72,10 @@ pub struct Simulation {
     pub threads: Option<usize>,
     /// Precision (default f64).
     pub precision: Precision,
+    /// Real-time budget mode (default false): every step uses the largest stable dt
+    /// (the CFL limit at `cfl`), whatever `dt` says; the run reports its real-time
+    /// factor (`docs/robotics.md`).
+    pub realtime: bool,
 }
 
 /// MPM interpolation kernel.

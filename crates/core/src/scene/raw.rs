@@ -77,6 +77,7 @@ pub(crate) struct RawSimulation {
     pub gravity: Option<V3>,
     pub threads: Option<S<i64>>,
     pub precision: Option<S<Precision>>,
+    pub realtime: Option<S<bool>>,
 }
 
 #[derive(Deserialize)]

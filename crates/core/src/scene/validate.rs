@@ -273,6 +273,7 @@ fn simulation(ctx: &Ctx, s: &raw::RawSimulation) -> Result<Simulation, SceneErro
             .precision
             .as_ref()
             .map_or(Precision::F64, |p| *p.get_ref()),
+        realtime: s.realtime.as_ref().is_some_and(|r| *r.get_ref()),
     })
 }
 
