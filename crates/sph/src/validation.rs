@@ -209,3 +209,45 @@ pub fn cantilever_static(l: f64, h: f64, n_across: usize) -> Result<(f64, f64), 
         -3.0 * rho * g * l.powi(4) / (2.0 * e * h * h),
     ))
 }
+
+/// Speed on the cantilever of `shared/BENCH.md` (3.9 × 0.5 × 0.5 m at 0.05 m,
+/// 7800 particles, 10 fixed layers, E = 5e6, ν = 0.33, ρ = 1000, gravity): `steps` steps
+/// of `dt` after 5 warm-up steps. Returns (ns per particle-step, wall s per simulated s,
+/// mean Newton iterations per step, tip deflection at the end, m).
+pub fn cantilever_speed(
+    integrator: Integrator,
+    dt: f64,
+    steps: usize,
+) -> Result<(f64, f64, f64, f64), SphError> {
+    let set = ParticleSet::lattice([-0.5, 0.0, 0.0], [3.4, 0.5, 0.5], 0.05, Centering::Cell)?;
+    let params = SphParams {
+        integrator,
+        gravity: [0.0, -9.81, 0.0],
+        ..Default::default()
+    };
+    let mut s = SphSolver::new(
+        vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
+        params,
+        fixed_free(0.0, 3.35),
+    )?;
+    let step = |s: &mut SphSolver| s.step(dt).map_err(|e| SphError::Scene(e.to_string()));
+    for _ in 0..5 {
+        step(&mut s)?;
+    }
+    let it0 = s.stats().total_newton_iterations;
+    let start = std::time::Instant::now();
+    for _ in 0..steps {
+        step(&mut s)?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let mut r = Vec::new();
+    s.probe_readings(&mut r);
+    let n = s.particle_count() as f64;
+    let iters = (s.stats().total_newton_iterations - it0) as f64 / steps as f64;
+    Ok((
+        wall * 1e9 / (steps as f64 * n),
+        wall / (steps as f64 * dt),
+        iters,
+        r[0].position[1] - 0.25,
+    ))
+}

@@ -50,7 +50,7 @@ fn bar4000_small_matches_series() {
 }
 
 #[test]
-#[ignore = "long study: the clamped bar of BENCH.md, longitudinal"]
+#[ignore = "long study; currently misses the 1 % target: 15.655 Hz, −1.26 % (see docs/sph.md)"]
 fn clamped_bar_longitudinal() {
     let f = clamped_bar(false, 5e-5, 0.1).unwrap();
     eprintln!(
@@ -61,7 +61,7 @@ fn clamped_bar_longitudinal() {
 }
 
 #[test]
-#[ignore = "long study: the clamped bar of BENCH.md, bending"]
+#[ignore = "long study; currently fails the 1 % target: 0.9065 Hz, −11 % at 5 particles across (see docs/sph.md)"]
 fn clamped_bar_bending() {
     let f = clamped_bar(true, 5e-5, 0.1).unwrap();
     eprintln!(
@@ -72,7 +72,7 @@ fn clamped_bar_bending() {
 }
 
 #[test]
-#[ignore = "long study: cantilever convergence against Euler–Bernoulli"]
+#[ignore = "long study; prints the convergence table (currently +41 % at 4 across, not within 5 %)"]
 fn cantilever_euler_bernoulli() {
     for n in [2, 3, 4] {
         let (d, eb) = cantilever_static(1.0, 0.1, n).unwrap();
@@ -81,4 +81,22 @@ fn cantilever_euler_bernoulli() {
             (d / eb - 1.0) * 100.0
         );
     }
+}
+
+#[test]
+#[ignore = "long study: implicit Newmark on the 4000-particle bar (wall time and error)"]
+fn bar4000_small_implicit() {
+    for dt in [0.1, 0.25] {
+        let (dp, da, dev, wall, steps) = bar4000(0.002, Integrator::Newmark, Some(dt)).unwrap();
+        eprintln!("newmark dt {dt}: period {:+.2} %, amplitude {:+.2} %, max deviation {:.2} of ε0 L, {wall:.1} s wall, {steps} steps", dp * 100.0, da * 100.0, dev);
+    }
+}
+
+#[test]
+#[ignore = "speed study on BENCH.md's cantilever (not a timing assertion)"]
+fn cantilever_speed_report() {
+    let (ns, wps, it, tip) = cantilever_speed(Integrator::SymplecticEuler, 1e-4, 100).unwrap();
+    eprintln!("explicit dt 1e-4: {ns:.0} ns per particle-step, {wps:.1} wall s per simulated s, tip {tip:.5} m");
+    let (ns, wps, it2, tip) = cantilever_speed(Integrator::Newmark, 2e-3, 10).unwrap();
+    eprintln!("newmark dt 2e-3: {ns:.0} ns per particle-step, {wps:.1} wall s per simulated s, {it2:.2} Newton iterations per step, tip {tip:.5} m ({it})");
 }
