@@ -11,13 +11,16 @@ use proptest::prelude::*;
 fn every_builtin_passes_the_conformance_suite() {
     let registry = deform_materials::registry();
     let samples = deform_materials::samples();
-    // Every registered model has at least one sample.
-    for name in registry.names() {
+    // Every built-in model has at least one sample (the statically linked plugin crates
+    // are checked through the ABI by the plugin tests).
+    for info in registry.infos().filter(|i| i.origin == "built-in") {
         assert!(
-            samples.iter().any(|s| s.model == name),
-            "no sample for {name}"
+            samples.iter().any(|s| s.model == info.name),
+            "no sample for {}",
+            info.name
         );
     }
+    assert!(registry.infos().filter(|i| i.origin == "built-in").count() >= 6);
     for s in &samples {
         let m = registry
             .create::<f64>(s.model, s.params.clone())

@@ -506,7 +506,7 @@ pub fn check_small_strain<M: Material<f64> + ?Sized>(
 /// * exact models: the result is on or inside the yield surface (yield function ≤
 ///   `tol.yield_surface`) and a second return changes nothing;
 /// * heuristic models: iterating the return (at most 200 times) reaches the yield
-///   surface, each step not increasing the yield function.
+///   surface (the yield function need not fall at every step).
 pub fn check_plastic_return<M: Material<f64> + ?Sized>(
     m: &M,
     fe: &Mat3<f64>,
@@ -581,12 +581,14 @@ pub fn check_plastic_return<M: Material<f64> + ?Sized>(
                 break;
             };
             check_one_step(&fe_k, &s_k, &fe_n, &s_n, expect)?;
+            // Not required to fall at every step: with a law that softens (StVK in
+            // strong compression) the heuristic can overshoot before it settles.
             let f_n = m.yield_function(&fe_n, &s_n).unwrap_or(f64::NAN);
-            if !(f_n <= f_k + tol.yield_surface) {
+            if !f_n.is_finite() {
                 return Err(fail(
-                    "iterated return decreases the yield function",
+                    "iterated return stays finite",
                     fe,
-                    format!("yield function rose from {f_k:e} to {f_n:e} at return {iterations}"),
+                    format!("yield function {f_n} after return {iterations}"),
                 ));
             }
             (fe_k, s_k, f_k) = (fe_n, s_n, f_n);
