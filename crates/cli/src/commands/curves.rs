@@ -329,6 +329,8 @@ fn render_svg(
             .configure_mesh()
             .x_desc("stretch λ (dimensionless)")
             .y_desc(ylabel)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
             .draw()?;
         for (k, c) in columns.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
@@ -355,6 +357,7 @@ fn render_svg(
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
+            .label_font(("sans-serif", 14))
             .position(SeriesLabelPosition::UpperLeft)
             .draw()?;
         root.present()?;

@@ -11,7 +11,8 @@
 //! * P = ∂Ψ/∂F by central differences, also at J < 0 when [`Material::invertible`]
 //!   ([`check_stress_gradient`]);
 //! * dP(F)[dF] = central difference of P along dF, and the 9×9 tangent agrees with dP
-//!   ([`check_differential`]);
+//!   ([`check_differential`]); the batched Kirchhoff stress equals P Fᵀ
+//!   ([`check_kirchhoff`]);
 //! * objectivity Ψ(RF) = Ψ(F), P(RF) = R P(F) ([`check_objectivity`]) and isotropy
 //!   Ψ(FR) = Ψ(F), P(FR) = P(F) R ([`check_isotropy`]);
 //! * small-strain limit: dP(I)[H] = 2μ sym H + λ tr H I (the linear law with the same
@@ -392,6 +393,29 @@ pub fn check_differential<M: Material<f64> + ?Sized>(
     Ok(err)
 }
 
+/// The batched Kirchhoff stress (what MPM scatters; laws may override it with a fast
+/// path) equals P(F) Fᵀ to `tol.symmetry` relative to ‖P‖ ‖F‖.
+pub fn check_kirchhoff<M: Material<f64> + ?Sized>(
+    m: &M,
+    f: &Mat3<f64>,
+    tol: &Tolerances,
+) -> Result<f64, ConformanceError> {
+    let p = m.first_piola(f);
+    let want = p * f.transpose();
+    let mut got = [Mat3::zeros()];
+    m.kirchhoff_batch(std::slice::from_ref(f), &mut got);
+    let err = (got[0] - want).norm() / (stress_scale(m, &p) * f.norm());
+    if err < tol.symmetry {
+        Ok(err)
+    } else {
+        Err(fail(
+            "kirchhoff_batch = P F^T",
+            f,
+            format!("relative error {err:e}: {:?} vs {want:?}", got[0]),
+        ))
+    }
+}
+
 /// Ψ(RF) = Ψ(F) and P(RF) = R P(F); returns the relative error.
 pub fn check_objectivity<M: Material<f64> + ?Sized>(
     m: &M,
@@ -669,6 +693,7 @@ pub fn check_material<M: Material<f64> + ?Sized>(
             sum.stress = sum.stress.max(check_stress_gradient(m, &f, tol)?);
             let df = rng.direction();
             sum.differential = sum.differential.max(check_differential(m, &f, &df, tol)?);
+            check_kirchhoff(m, &f, tol)?;
             let r = rng.rotation();
             let e = if opts.objective {
                 check_objectivity(m, &f, &r, tol)?.max(check_isotropy(m, &f, &r, tol)?)

@@ -138,6 +138,9 @@ impl<T: Real, E: Material<T>, P: PlasticModel<T>> Material<T> for Elastoplastic<
     fn first_piola_differential_batch(&self, f: &[Mat3<T>], df: &[Mat3<T>], out: &mut [Mat3<T>]) {
         self.elastic.first_piola_differential_batch(f, df, out)
     }
+    fn kirchhoff_batch(&self, f: &[Mat3<T>], out: &mut [Mat3<T>]) {
+        self.elastic.kirchhoff_batch(f, out)
+    }
     fn plastic_return_batch(&self, fe: &mut [Mat3<T>], state: &mut [PlasticState<T>]) -> usize {
         debug_assert_eq!(fe.len(), state.len());
         if !P::ACTIVE {
