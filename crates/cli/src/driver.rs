@@ -189,9 +189,7 @@ pub fn run(
         let t = solver.time();
         if let (Some(due), Some(every)) = (next_checkpoint, info.checkpoint_every) {
             if t >= due * (1.0 - 1e-12) {
-                let path = info
-                    .checkpoint_dir
-                    .join(format!("checkpoint_{t:.6}s.bin"));
+                let path = info.checkpoint_dir.join(format!("checkpoint_{t:.6}s.bin"));
                 if let Err(e) = write_checkpoint(&*solver, scene, &path) {
                     progress.println(&format!("checkpoint not written: {e}"));
                 }

@@ -51,6 +51,8 @@ pub struct CurvesArgs {
     pub out: Option<PathBuf>,
     /// SVG plot file.
     pub plot: Option<PathBuf>,
+    /// Plugin libraries to load before resolving the material names.
+    pub plugins: Vec<PathBuf>,
 }
 
 impl FromArgMatches for CurvesArgs {
@@ -97,6 +99,10 @@ impl FromArgMatches for CurvesArgs {
             stress: get("stress").unwrap_or_else(|| "nominal".into()),
             out: m.get_one::<PathBuf>("out").cloned(),
             plot: m.get_one::<PathBuf>("plot").cloned(),
+            plugins: m
+                .get_many::<PathBuf>("plugin")
+                .map(|v| v.cloned().collect())
+                .unwrap_or_default(),
         })
     }
 
@@ -158,6 +164,15 @@ impl Args for CurvesArgs {
                 .value_parser(clap::value_parser!(PathBuf))
                 .help("Also draw the curves as an SVG plot"),
         )
+        .arg(
+            Arg::new("plugin")
+                .long("plugin")
+                .num_args(1)
+                .action(ArgAction::Append)
+                .value_name("LIB")
+                .value_parser(clap::value_parser!(PathBuf))
+                .help("Load a material plugin library (repeatable); names not built in are also looked up on DEFORM_PLUGIN_PATH"),
+        )
     }
 
     fn augment_args_for_update(cmd: Command) -> Command {
@@ -187,7 +202,10 @@ pub fn run(args: CurvesArgs) -> Result<(), CliError> {
     let measure: StressMeasure = args.stress.parse().map_err(CliError::input)?;
     let range: StretchRange = args.stretch.parse().map_err(CliError::input)?;
     let stretches = range.values();
-    let registry = deform_materials::registry();
+    let mut registry = deform_materials::registry();
+    for lib in &args.plugins {
+        registry.load_plugin(lib).map_err(CliError::input)?;
+    }
 
     let mut columns = Vec::new();
     for (k, mat) in args.materials.iter().enumerate() {
@@ -200,7 +218,8 @@ pub fn run(args: CurvesArgs) -> Result<(), CliError> {
             params.insert(&name, value);
         }
         let law = registry
-            .create::<f64>(&mat.name, params)
+            .resolve(&mat.name)
+            .and_then(|factory| factory.create_f64(params))
             .map_err(|e| CliError::input(culprit(&e)))?;
         let label = mat.label.clone().unwrap_or_else(|| mat.name.clone());
         let values = curve(law.as_ref(), mode, measure, &stretches);
