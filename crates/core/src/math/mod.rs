@@ -4,7 +4,7 @@
 
 mod svd3;
 
-pub use svd3::{polar_rotation, svd3, Svd3};
+pub use svd3::{cofactor, polar_rotation, svd3, Svd3};
 
 /// 3-vector of scalars.
 pub type Vec3<T> = nalgebra::Vector3<T>;

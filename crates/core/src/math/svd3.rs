@@ -161,9 +161,9 @@ pub fn polar_rotation<T: Real>(a: &Mat3<T>) -> Mat3<T> {
     svd3(a).rotation()
 }
 
-/// Cofactor matrix cof X = det(X) X⁻ᵀ.
+/// Cofactor matrix cof X = det(X) X⁻ᵀ (defined for singular X too).
 #[inline(always)]
-fn cofactor<T: Real>(f: &Mat3<T>) -> Mat3<T> {
+pub fn cofactor<T: Real>(f: &Mat3<T>) -> Mat3<T> {
     Mat3::new(
         f[(1, 1)] * f[(2, 2)] - f[(1, 2)] * f[(2, 1)],
         f[(1, 2)] * f[(2, 0)] - f[(1, 0)] * f[(2, 2)],

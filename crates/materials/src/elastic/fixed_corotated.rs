@@ -34,21 +34,8 @@ impl<T: Real> FixedCorotated<T> {
     }
 }
 
-/// Cofactor matrix cof F = J F⁻ᵀ (defined for singular F too).
-#[inline(always)]
-pub fn cofactor<T: Real>(f: &Mat3<T>) -> Mat3<T> {
-    Mat3::new(
-        f[(1, 1)] * f[(2, 2)] - f[(1, 2)] * f[(2, 1)],
-        f[(1, 2)] * f[(2, 0)] - f[(1, 0)] * f[(2, 2)],
-        f[(1, 0)] * f[(2, 1)] - f[(1, 1)] * f[(2, 0)],
-        f[(0, 2)] * f[(2, 1)] - f[(0, 1)] * f[(2, 2)],
-        f[(0, 0)] * f[(2, 2)] - f[(0, 2)] * f[(2, 0)],
-        f[(0, 1)] * f[(2, 0)] - f[(0, 0)] * f[(2, 1)],
-        f[(0, 1)] * f[(1, 2)] - f[(0, 2)] * f[(1, 1)],
-        f[(0, 2)] * f[(1, 0)] - f[(0, 0)] * f[(1, 2)],
-        f[(0, 0)] * f[(1, 1)] - f[(0, 1)] * f[(1, 0)],
-    )
-}
+/// Cofactor matrix cof F = J F⁻ᵀ, from core's math module.
+pub use deform_core::math::cofactor;
 
 impl<T: Real> isotropic::PrincipalEnergy<T> for FixedCorotated<T> {
     fn psi(&self, s: &Vec3<T>) -> T {
