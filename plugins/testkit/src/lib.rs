@@ -95,33 +95,3 @@ pub fn cdylib_dir() -> &'static Path {
 pub fn cdylib(krate: &str) -> PathBuf {
     cdylib_dir().join(deform_core::plugin::plugin_file_name(krate))
 }
-
-/// Path of the `deform` binary of this workspace, built on first use with
-/// `cargo build -p deform-cli` in the running test's own target directory and profile
-/// (the normal build, no plugin features: a no-op after `cargo test --workspace`).
-pub fn deform_binary() -> &'static Path {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let (target, release) = target_and_profile();
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let mut cmd = Command::new(cargo);
-        cmd.arg("build")
-            .arg("--manifest-path")
-            .arg(workspace_root().join("Cargo.toml"))
-            .arg("--target-dir")
-            .arg(&target)
-            .args(["-p", "deform-cli", "--bin", "deform"]);
-        if release {
-            cmd.arg("--release");
-        }
-        let out = cmd.output().expect("cannot run cargo to build deform");
-        assert!(
-            out.status.success(),
-            "building deform failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        target
-            .join(if release { "release" } else { "debug" })
-            .join(format!("deform{}", std::env::consts::EXE_SUFFIX))
-    })
-}
