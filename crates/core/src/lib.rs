@@ -19,4 +19,4 @@ pub mod solver;
 pub mod stability;
 
 pub use material::{Material, PlasticState};
-pub use math::{Mat3, Real, Vec3};
+pub use math::{Lane4, Mat3, Real, Vec3};

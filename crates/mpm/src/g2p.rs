@@ -8,7 +8,7 @@
 //! not invertible, or a position outside the domain flags the particle; the lowest
 //! flagged slot is returned (deterministic), and the step reports it.
 
-use deform_core::{Mat3, Real, Vec3};
+use deform_core::{Lane4, Mat3, Real, Vec3};
 use rayon::prelude::*;
 
 use crate::grid::{local_index, Grid, Node, BLOCK, BLOCK_NODES, LOCAL_NODES};
@@ -56,8 +56,9 @@ pub(crate) fn g2p<T: Real, K: Stencil, const AUX: usize>(
     (0..n_pb)
         .into_par_iter()
         .map(|b| {
-            let mut local = [[T::zero(); 4]; LOCAL_NODES];
-            let mut local_aux = [[T::zero(); 4]; AUX];
+            let zero = T::L4::splat(T::zero());
+            let mut local = [zero; LOCAL_NODES];
+            let mut local_aux = [zero; AUX];
             gather(&grid.nodes, &grid.neighbors[b], &mut local);
             if AUX > 0 {
                 gather(&grid.aux, &grid.neighbors[b], &mut local_aux);
@@ -104,7 +105,7 @@ pub(crate) fn g2p<T: Real, K: Stencil, const AUX: usize>(
 }
 
 #[inline]
-fn gather<T: Real, const N: usize>(nodes: &[Node<T>], nb: &[u32; 8], local: &mut [Node<T>; N]) {
+fn gather<T: Real, const N: usize>(nodes: &[Node<T>], nb: &[u32; 8], local: &mut [T::L4; N]) {
     for (o, &id) in nb.iter().enumerate() {
         let (oi, oj, ok) = ((o >> 2) * 4, ((o >> 1) & 1) * 4, (o & 1) * 4);
         let g = &nodes[id as usize * BLOCK_NODES..(id as usize + 1) * BLOCK_NODES];
@@ -112,7 +113,7 @@ fn gather<T: Real, const N: usize>(nodes: &[Node<T>], nb: &[u32; 8], local: &mut
             for b in 0..4 {
                 for c in 0..4 {
                     if let Some(l) = local.get_mut(local_index(oi + a, oj + b, ok + c)) {
-                        *l = g[(a * 16 + b * 4 + c) & (BLOCK_NODES - 1)];
+                        *l = T::L4::from_array(g[(a * 16 + b * 4 + c) & (BLOCK_NODES - 1)]);
                     }
                 }
             }
@@ -129,8 +130,8 @@ fn update_one<T: Real, K: Stencil, const AUX: usize>(
     f: &mut Mat3<T>,
     s: &G2pSetup<'_, T>,
     origin_node: [i32; 3],
-    local: &[Node<T>; LOCAL_NODES],
-    local_aux: &[Node<T>; AUX],
+    local: &[T::L4; LOCAL_NODES],
+    local_aux: &[T::L4; AUX],
     invertible: bool,
 ) -> bool {
     let ctx = &s.ctx;
@@ -138,37 +139,39 @@ fn update_one<T: Real, K: Stencil, const AUX: usize>(
     let lb: [usize; 3] = std::array::from_fn(|d| (st.base[d] - origin_node[d]) as usize);
     let off: [[T; 4]; 3] =
         std::array::from_fn(|d| std::array::from_fn(|i| (T::lit(i as f64) - st.frac[d]) * ctx.dx));
-    // [T; 4] lanes (lane 0 holds the node mass and is ignored) so the loop vectorises.
-    let mut vp = [T::zero(); 4];
-    let mut dv = [T::zero(); 4];
-    let mut b0 = [T::zero(); 4];
-    let mut b1 = [T::zero(); 4];
-    let mut b2 = [T::zero(); 4];
+    // Lane 0 holds the node mass and is ignored.
+    let zero = T::L4::splat(T::zero());
+    let (mut vp, mut dv, mut b0, mut b1, mut b2) = (zero, zero, zero, zero, zero);
     for i in 0..K::N {
         let wi = st.w[0][i];
+        let o0 = T::L4::splat(off[0][i]);
         for j in 0..K::N {
             let wij = wi * st.w[1][j];
+            let o1 = T::L4::splat(off[1][j]);
+            let row = local_index(lb[0] + i, lb[1] + j, lb[2]);
             for k in 0..K::N {
-                let wt = wij * st.w[2][k];
-                let li = local_index(lb[0] + i, lb[1] + j, lb[2] + k);
-                let n = &local[li];
-                for q in 0..4 {
-                    let wv = wt * n[q];
-                    vp[q] += wv;
-                    b0[q] += wv * off[0][i];
-                    b1[q] += wv * off[1][j];
-                    b2[q] += wv * off[2][k];
-                }
+                let wt = T::L4::splat(wij * st.w[2][k]);
+                let li = (row + k) & (LOCAL_NODES - 1);
+                let wv = wt * local[li];
+                vp += wv;
+                b0 += wv * o0;
+                b1 += wv * o1;
+                b2 += wv * T::L4::splat(off[2][k]);
                 if AUX > 0 {
                     if let Some(a) = local_aux.get(li) {
-                        for q in 0..4 {
-                            dv[q] += wt * a[q];
-                        }
+                        dv += wt * *a;
                     }
                 }
             }
         }
     }
+    let (vp, dv, b0, b1, b2) = (
+        vp.to_array(),
+        dv.to_array(),
+        b0.to_array(),
+        b1.to_array(),
+        b2.to_array(),
+    );
     let vp = Vec3::new(vp[1], vp[2], vp[3]);
     let dvp = Vec3::new(dv[1], dv[2], dv[3]);
     let b = Mat3::new(

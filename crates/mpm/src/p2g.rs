@@ -12,7 +12,7 @@
 //! neighbourhood. Stresses come from the material's batched method, one call per run
 //! of ≤ 32 particles of the same material: no per-particle dynamic dispatch.
 
-use deform_core::{Mat3, Real, Vec3};
+use deform_core::{Lane4, Mat3, Real, Vec3};
 use rayon::prelude::*;
 
 use crate::grid::{local_index, Grid, Node, BLOCK, BLOCK_NODES, LOCAL_NODES};
@@ -60,8 +60,9 @@ pub(crate) fn p2g<T: Real, K: Stencil, const AUX: usize>(
         color.par_iter().for_each(|&b| {
             let b = b as usize;
             let idx = &order[start[b] as usize..start[b + 1] as usize];
-            let mut local = [[T::zero(); 4]; LOCAL_NODES];
-            let mut local_aux = [[T::zero(); 4]; AUX];
+            let zero = T::L4::splat(T::zero());
+            let mut local = [zero; LOCAL_NODES];
+            let mut local_aux = [zero; AUX];
             let origin_node = coords[b].map(|c| c * BLOCK);
             scatter_block::<T, K, AUX>(
                 idx,
@@ -89,7 +90,7 @@ pub(crate) fn p2g<T: Real, K: Stencil, const AUX: usize>(
 /// # Safety
 /// No other task may access those blocks meanwhile.
 #[inline]
-unsafe fn flush<T: Real>(local: &[Node<T>], nb: &[u32; 8], nodes: &DisjointSlice<'_, Node<T>>) {
+unsafe fn flush<T: Real>(local: &[T::L4], nb: &[u32; 8], nodes: &DisjointSlice<'_, Node<T>>) {
     for (o, &id) in nb.iter().enumerate() {
         let (oi, oj, ok) = ((o >> 2) * 4, ((o >> 1) & 1) * 4, (o & 1) * 4);
         // SAFETY: exclusive by the caller's contract; in bounds because `id` is a block id.
@@ -97,12 +98,9 @@ unsafe fn flush<T: Real>(local: &[Node<T>], nb: &[u32; 8], nodes: &DisjointSlice
         for a in 0..4 {
             for b in 0..4 {
                 for c in 0..4 {
-                    let l = &local[local_index(oi + a, oj + b, ok + c)];
+                    let l = local[local_index(oi + a, oj + b, ok + c)];
                     let n = &mut g[(a * 16 + b * 4 + c) & (BLOCK_NODES - 1)];
-                    n[0] += l[0];
-                    n[1] += l[1];
-                    n[2] += l[2];
-                    n[3] += l[3];
+                    *n = (T::L4::from_array(*n) + l).to_array();
                 }
             }
         }
@@ -117,8 +115,8 @@ fn scatter_block<T: Real, K: Stencil, const AUX: usize>(
     materials: &[MaterialGroup<T>],
     ctx: &Ctx<T>,
     origin_node: [i32; 3],
-    local: &mut [Node<T>; LOCAL_NODES],
-    local_aux: &mut [Node<T>; AUX],
+    local: &mut [T::L4; LOCAL_NODES],
+    local_aux: &mut [T::L4; AUX],
 ) {
     let mut fbuf = [Mat3::<T>::zeros(); CHUNK];
     let mut tbuf = [Mat3::<T>::zeros(); CHUNK];
@@ -149,8 +147,8 @@ fn scatter_one<T: Real, K: Stencil, const AUX: usize>(
     ctx: &Ctx<T>,
     origin_node: [i32; 3],
     stress: &Mat3<T>,
-    local: &mut [Node<T>; LOCAL_NODES],
-    local_aux: &mut [Node<T>; AUX],
+    local: &mut [T::L4; LOCAL_NODES],
+    local_aux: &mut [T::L4; AUX],
 ) {
     let xp = parts.x[p];
     let m = parts.mass[p];
@@ -163,35 +161,32 @@ fn scatter_one<T: Real, K: Stencil, const AUX: usize>(
     } else {
         parts.c[p] * m + stress
     };
-    // Lane 0 carries the mass, lanes 1..4 the momentum: [T; 4] lanes vectorise.
-    let lanes = |v: Vec3<T>| [T::zero(), v.x, v.y, v.z];
+    // Lane 0 carries the mass, lanes 1..4 the momentum.
+    let lanes = |v: Vec3<T>| T::L4::from_array([T::zero(), v.x, v.y, v.z]);
     let off = |d: usize, i: usize| (T::lit(i as f64) - st.frac[d]) * ctx.dx;
-    let ax: [[[T; 4]; 4]; 3] =
+    let ax: [[T::L4; 4]; 3] =
         std::array::from_fn(|d| std::array::from_fn(|i| lanes(a.column(d) * off(d, i))));
-    let sx: [[[T; 4]; 4]; 3] = if AUX > 0 {
+    let zero = T::L4::splat(T::zero());
+    let sx: [[T::L4; 4]; 3] = if AUX > 0 {
         std::array::from_fn(|d| std::array::from_fn(|i| lanes(stress.column(d) * off(d, i))))
     } else {
-        [[[T::zero(); 4]; 4]; 3]
+        [[zero; 4]; 3]
     };
-    let mv = [m, mv.x, mv.y, mv.z];
+    let mv = T::L4::from_array([m, mv.x, mv.y, mv.z]);
     for i in 0..K::N {
         let wi = st.w[0][i];
-        let mi: [T; 4] = std::array::from_fn(|q| mv[q] + ax[0][i][q]);
+        let mi = mv + ax[0][i];
         for j in 0..K::N {
             let wij = wi * st.w[1][j];
-            let mij: [T; 4] = std::array::from_fn(|q| mi[q] + ax[1][j][q]);
+            let mij = mi + ax[1][j];
+            let row = local_index(lb[0] + i, lb[1] + j, lb[2]);
             for k in 0..K::N {
-                let wt = wij * st.w[2][k];
-                let li = local_index(lb[0] + i, lb[1] + j, lb[2] + k);
-                let node = &mut local[li];
-                for q in 0..4 {
-                    node[q] += wt * (mij[q] + ax[2][k][q]);
-                }
+                let wt = T::L4::splat(wij * st.w[2][k]);
+                let li = (row + k) & (LOCAL_NODES - 1);
+                local[li] += wt * (mij + ax[2][k]);
                 if AUX > 0 {
                     if let Some(n) = local_aux.get_mut(li) {
-                        for q in 1..4 {
-                            n[q] += wt * (sx[0][i][q] + sx[1][j][q] + sx[2][k][q]);
-                        }
+                        *n += wt * (sx[0][i] + sx[1][j] + sx[2][k]);
                     }
                 }
             }

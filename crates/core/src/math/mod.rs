@@ -2,8 +2,10 @@
 //!
 //! Everything numeric is generic over [`Real`], implemented for `f32` and `f64`.
 
+mod lanes;
 mod svd3;
 
+pub use lanes::Lane4;
 pub use svd3::{cofactor, polar_rotation, svd3, Svd3};
 
 /// 3-vector of scalars.
@@ -33,9 +35,12 @@ pub trait Real:
     fn to_f64(self) -> f64;
     /// Machine epsilon of this scalar type.
     fn eps() -> Self;
+    /// Four lanes of this scalar for the SIMD transfer loops (`wide`'s vectors).
+    type L4: Lane4<Self>;
 }
 
 impl Real for f32 {
+    type L4 = wide::f32x4;
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x as f32
@@ -51,6 +56,7 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    type L4 = wide::f64x4;
     #[inline(always)]
     fn lit(x: f64) -> Self {
         x
