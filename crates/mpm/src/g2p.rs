@@ -139,29 +139,37 @@ fn update_one<T: Real, K: Stencil, const AUX: usize>(
     let lb: [usize; 3] = std::array::from_fn(|d| (st.base[d] - origin_node[d]) as usize);
     let off: [[T; 4]; 3] =
         std::array::from_fn(|d| std::array::from_fn(|i| (T::lit(i as f64) - st.frac[d]) * ctx.dx));
-    // Lane 0 holds the node mass and is ignored.
+    // Lane 0 holds the node mass and is ignored. The sums factor by axis: along each
+    // line of nodes (fixed i, j) first Σ_k w_k v and Σ_k w_k d_k v, then the line's
+    // weight w_i w_j and offsets d_i, d_j (fewer multiplications than per node).
     let zero = T::L4::splat(T::zero());
     let (mut vp, mut dv, mut b0, mut b1, mut b2) = (zero, zero, zero, zero, zero);
+    let w2: [T::L4; 4] = std::array::from_fn(|k| T::L4::splat(st.w[2][k]));
+    let wo2: [T::L4; 4] = std::array::from_fn(|k| T::L4::splat(st.w[2][k] * off[2][k]));
     for i in 0..K::N {
         let wi = st.w[0][i];
-        let o0 = T::L4::splat(off[0][i]);
         for j in 0..K::N {
             let wij = wi * st.w[1][j];
-            let o1 = T::L4::splat(off[1][j]);
             let row = local_index(lb[0] + i, lb[1] + j, lb[2]);
+            let (mut s, mut t, mut u) = (zero, zero, zero);
             for k in 0..K::N {
-                let wt = T::L4::splat(wij * st.w[2][k]);
                 let li = (row + k) & (LOCAL_NODES - 1);
-                let wv = wt * local[li];
-                vp += wv;
-                b0 += wv * o0;
-                b1 += wv * o1;
-                b2 += wv * T::L4::splat(off[2][k]);
+                let n = local[li];
+                s += w2[k] * n;
+                t += wo2[k] * n;
                 if AUX > 0 {
                     if let Some(a) = local_aux.get(li) {
-                        dv += wt * *a;
+                        u += w2[k] * *a;
                     }
                 }
+            }
+            let w = T::L4::splat(wij);
+            vp += w * s;
+            b0 += T::L4::splat(wij * off[0][i]) * s;
+            b1 += T::L4::splat(wij * off[1][j]) * s;
+            b2 += w * t;
+            if AUX > 0 {
+                dv += w * u;
             }
         }
     }
