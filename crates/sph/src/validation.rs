@@ -65,8 +65,9 @@ fn run(s: &mut SphSolver, dt: f64, t_end: f64) -> Result<(Vec<f64>, Vec<[f64; 3]
     Ok((t, x))
 }
 
-/// Mean period from successive upward crossings of the mean, s.
-fn period(t: &[f64], s: &[f64]) -> f64 {
+/// Mean period from successive upward crossings of the mean of `s`, s (NaN with
+/// fewer than two crossings).
+pub fn period(t: &[f64], s: &[f64]) -> f64 {
     let mean = s.iter().sum::<f64>() / s.len() as f64;
     let mut c = Vec::new();
     for k in 1..s.len() {
@@ -82,15 +83,39 @@ fn period(t: &[f64], s: &[f64]) -> f64 {
     (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64
 }
 
-/// The 4000-particle bar (5 m, E = 100, ρ = 100, ν = 0) released from ε0: returns
-/// (period error, amplitude error, max deviation from the series / (ε0 L), wall s, steps)
-/// over two periods (40 s), explicit (dt from CFL) or implicit Newmark at `dt`.
-pub fn bar4000(
+/// A free-end trajectory of the 4000-particle bar.
+#[derive(Clone, Debug)]
+pub struct BarTrajectory {
+    /// Times after release, s.
+    pub t: Vec<f64>,
+    /// Free-face mean displacement u = x − X along the bar, m.
+    pub u: Vec<f64>,
+    /// The initial axial stretch a (μ (a − 1/a) = E ε0 for Neo-Hookean, ν = 0).
+    pub stretch: f64,
+    /// Wall time of the stepping, s.
+    pub wall_s: f64,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+/// Axial stretch a of a Neo-Hookean bar (ν = 0, μ = E/2) under the nominal stress E ε0:
+/// μ (a − 1/a) = E ε0.
+pub fn neo_hookean_stretch(e: f64, eps0: f64) -> f64 {
+    let (mu, target) = (0.5 * e, e * eps0);
+    (target / mu + ((target / mu).powi(2) + 4.0).sqrt()) / 2.0
+}
+
+/// The report's 5 m bar (`scenes/seed_bar_4000*.toml`: 40 × 10 × 10 node-centred
+/// particles, 5 × 1 × 1 m, Neo-Hookean E = 100 Pa, ν = 0, ρ = 100 kg/m³, face x = 0
+/// fixed) released at t = 0 from the static stretch of the end load E ε0 (N on 1 m²),
+/// for `t_end` seconds; explicit (dt = ½ CFL step) or implicit at `dt`.
+pub fn bar4000_trajectory(
     eps0: f64,
     integrator: Integrator,
     dt: Option<f64>,
-) -> Result<(f64, f64, f64, f64, usize), SphError> {
-    let (l, c) = (5.0, 1.0);
+    t_end: f64,
+) -> Result<BarTrajectory, SphError> {
+    let l = 5.0;
     let set = ParticleSet::lattice_per_axis(
         [0.0; 3],
         [l, 1.0, 1.0],
@@ -102,20 +127,43 @@ pub fn bar4000(
         support: Support::Spacings(2.5),
         ..Default::default()
     };
-    // Neo-Hookean, ν = 0: uniaxial stress μ(a − 1/a) = E ε0 at the stretch a.
-    let (mu, target) = (50.0, 100.0 * eps0);
-    let a = (target / mu + ((target / mu).powi(2) + 4.0).sqrt()) / 2.0;
+    let a = neo_hookean_stretch(100.0, eps0);
     let mut s = SphSolver::new(
         vec![body(set, law("neo-hookean", 100.0, 0.0)?, 100.0, Some(a))],
         params,
         fixed_free(0.0, l - 1e-6),
     )?;
     let dt = dt.unwrap_or(0.5 * s.stable_dt());
-    let t_end = 2.0 * 4.0 * l / c;
     let start = std::time::Instant::now();
     let (t, x) = run(&mut s, dt, t_end)?;
-    let wall = start.elapsed().as_secs_f64();
-    let u: Vec<f64> = x.iter().map(|p| p[0] - l).collect();
+    let wall_s = start.elapsed().as_secs_f64();
+    let steps = t.len() - 1;
+    Ok(BarTrajectory {
+        t,
+        u: x.iter().map(|p| p[0] - l).collect(),
+        stretch: a,
+        wall_s,
+        steps,
+    })
+}
+
+/// The 4000-particle bar (5 m, E = 100, ρ = 100, ν = 0) released from ε0: returns
+/// (period error, amplitude error, max deviation from the series / (ε0 L), wall s, steps)
+/// over two periods (40 s), explicit (dt from CFL) or implicit Newmark at `dt`.
+pub fn bar4000(
+    eps0: f64,
+    integrator: Integrator,
+    dt: Option<f64>,
+) -> Result<(f64, f64, f64, f64, usize), SphError> {
+    let (l, c) = (5.0, 1.0);
+    let t_end = 2.0 * 4.0 * l / c;
+    let BarTrajectory {
+        t,
+        u,
+        stretch: a,
+        wall_s: wall,
+        steps,
+    } = bar4000_trajectory(eps0, integrator, dt, t_end)?;
     let amp_ref = (a - 1.0) * l;
     let series = |t: f64| -> f64 {
         (1..400)
@@ -141,7 +189,7 @@ pub fn bar4000(
         amp_meas / amp_ref - 1.0,
         dev,
         wall,
-        t.len() - 1,
+        steps,
     ))
 }
 
@@ -250,4 +298,219 @@ pub fn cantilever_speed(
         iters,
         r[0].position[1] - 0.25,
     ))
+}
+
+/// Outcome of [`plastic_squeeze`].
+#[derive(Clone, Debug)]
+pub struct SqueezeResult {
+    /// Particles in the point set.
+    pub particles: usize,
+    /// Largest |Σ V_i det F_i / Σ V_i − 1| over the run.
+    pub volume_error_max: f64,
+    /// Σ V_i det F_i / Σ V_i − 1 at the end (plate lifted, block at rest on the floor).
+    pub volume_error_end: f64,
+    /// Smallest det Fe over particles and steps.
+    pub min_jacobian: f64,
+    /// Largest |det Fp − 1| at the end (plastic volume ratio; the flow is isochoric).
+    pub plastic_volume_error: f64,
+    /// Mean and largest equivalent plastic strain at the end.
+    pub plastic_strain: (f64, f64),
+    /// Fraction of particles with a plastic strain above 1e−3 at the end.
+    pub yielded_fraction: f64,
+    /// Height of the block (largest y over its particles) at the deepest squeeze and at
+    /// the end, relative to the initial height.
+    pub height_ratio: (f64, f64),
+    /// Wall time, s, and steps.
+    pub wall_s: f64,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+/// A deterministic point set of `n` points in [0, w] × [0, h] × [0, w]: a lattice of
+/// `dims` cells (centres jittered by ±20 % of the spacing) from which points are removed
+/// at random down to `n` (xorshift, `seed`), so spacing and volumes are uneven as in the
+/// report's 162/1016/2025-point sets. Volumes: closest distance cubed, rescaled to w² h.
+pub fn jittered_point_set(
+    n: usize,
+    dims: [usize; 3],
+    w: f64,
+    seed: u64,
+) -> Result<ParticleSet, SphError> {
+    let s = w / dims[0] as f64;
+    let h = s * dims[1] as f64;
+    let mut state = seed.max(1);
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut pts = Vec::new();
+    for i in 0..dims[0] {
+        for j in 0..dims[1] {
+            for k in 0..dims[2] {
+                let mut p = [0.0; 3];
+                for (d, idx) in [i, j, k].into_iter().enumerate() {
+                    p[d] = (idx as f64 + 0.5 + 0.4 * (rnd() - 0.5)) * s;
+                }
+                pts.push(deform_core::Vec3::new(p[0], p[1], p[2]));
+            }
+        }
+    }
+    while pts.len() > n {
+        let k = ((rnd() * pts.len() as f64) as usize).min(pts.len() - 1);
+        pts.swap_remove(k);
+    }
+    ParticleSet::from_points(pts, Some(w * h * w))
+}
+
+/// The report's plastic case: a point set of about `n` particles (162, 1016 or 2025)
+/// filling a 0.1 m wide block (height 0.1 × dims[1]/dims[0]) on a floor, squeezed to
+/// half its height by a kinematic plate (half-spaces, slip with friction 0.5) in 0.3 s
+/// (half-cosine ramp), held 0.05 s, lifted in 0.15 s, then 0.1 s free; Neo-Hookean
+/// E = 2e4 Pa, ν = 0.4 (bulk modulus 33 kPa),
+/// ρ = 1000 with `plasticity` (`bargteil` or `von-mises`), yield stress 500 Pa, gravity,
+/// explicit, cubic spline over 2.5 spacings, hourglass weight `hourglass`. Fails (Err) on
+/// a non-finite state or an inverted particle. Heights are relative to the highest
+/// initial particle (the plate stops at half the block height, 0.535 / 0.518 / 0.514
+/// of it for the three sets).
+pub fn plastic_squeeze(
+    n: usize,
+    plasticity: &str,
+    hourglass: f64,
+) -> Result<SqueezeResult, SphError> {
+    use deform_core::collider::{Boundary as Contact, Collider, Keyframe, Motion, Shape};
+    let dims = match n {
+        0..=400 => [6, 5, 6],
+        401..=1500 => [11, 9, 11],
+        _ => [14, 11, 14],
+    };
+    let w = 0.1;
+    let h = w * dims[1] as f64 / dims[0] as f64;
+    let set = jittered_point_set(n, dims, w, 0x5eed + n as u64)?;
+    let total: f64 = set.volume.iter().sum();
+    let m = deform_materials::registry().create::<f64>(
+        "neo-hookean",
+        Params::new()
+            .with("youngs_modulus", 2e4)
+            .with("poisson_ratio", 0.4)
+            .with("plasticity", plasticity)
+            .with("yield_stress", 500.0),
+    )?;
+    let top0 = set.position.iter().map(|p| p.y).fold(f64::MIN, f64::max);
+    let key = |t: f64, y: f64| Keyframe {
+        time: t,
+        position: [0.0, y, 0.0],
+        orientation: [1.0, 0.0, 0.0, 0.0],
+    };
+    let (t_press, t_hold, t_lift, t_end) = (0.3, 0.35, 0.5, 0.6);
+    // Smooth (half-cosine) press and lift, sampled by keyframes, so the plate starts and
+    // stops without a velocity jump (which would send a pressure wave ρ c v through).
+    let mut keyframes = Vec::new();
+    let segments = 16;
+    for k in 0..=segments {
+        let s = k as f64 / segments as f64;
+        let ease = 0.5 - 0.5 * (std::f64::consts::PI * s).cos();
+        keyframes.push(key(s * t_press, top0 + (0.5 * h - top0) * ease));
+    }
+    for k in 0..=segments {
+        let s = k as f64 / segments as f64;
+        let ease = 0.5 - 0.5 * (std::f64::consts::PI * s).cos();
+        keyframes.push(key(
+            t_hold + s * (t_lift - t_hold) + if k == 0 { 1e-9 } else { 0.0 },
+            0.5 * h + (2.0 * h - 0.5 * h) * ease,
+        ));
+    }
+    let plate = Collider {
+        name: "plate".into(),
+        shape: Shape::HalfSpace {
+            normal: [0.0, -1.0, 0.0],
+        },
+        motion: Motion::Keyframed { keyframes },
+        boundary: Contact::Slip,
+        friction: 0.5,
+        reference_point: [0.0; 3],
+    };
+    let floor = Collider::new_static(
+        "floor",
+        Shape::HalfSpace {
+            normal: [0.0, 1.0, 0.0],
+        },
+        [0.0; 3],
+    )
+    .with_boundary(Contact::Slip, 0.5);
+    let params = SphParams {
+        gravity: [0.0, -9.81, 0.0],
+        hourglass,
+        // 2.5 spacings: over 2 (of the jittered set's median closest distance) some particles
+        // keep only 4 neighbours and the 162-point set inverts one at α = 0.05…0.2.
+        support: Support::Spacings(2.5),
+        ..Default::default()
+    };
+    let boundary = Boundary {
+        colliders: vec![floor, plate],
+        ..Default::default()
+    };
+    let mut s = SphSolver::new(
+        vec![BodySpec {
+            particles: set,
+            material: m,
+            material_name: plasticity.into(),
+            material_id: 0,
+            density: 1000.0,
+            velocity: [0.0; 3],
+            initial_deformation: None,
+        }],
+        params,
+        boundary,
+    )?;
+    let volume = |s: &SphSolver| -> f64 {
+        s.deformation_gradients()
+            .iter()
+            .zip(s.volumes())
+            .map(|(f, v)| v * f.determinant())
+            .sum::<f64>()
+            / total
+            - 1.0
+    };
+    let top = |s: &SphSolver| s.positions().iter().map(|p| p.y).fold(f64::MIN, f64::max);
+    let start = std::time::Instant::now();
+    let (mut vmax, mut jmin, mut steps, mut squeezed) = (0.0f64, f64::INFINITY, 0, f64::NAN);
+    while s.time() < t_end - 1e-12 {
+        let dt = s.stable_dt().min(t_end - s.time());
+        let before = s.time();
+        s.step(dt).map_err(|e| SphError::Scene(e.to_string()))?;
+        steps += 1;
+        vmax = vmax.max(volume(&s).abs());
+        jmin = s
+            .elastic_deformation_gradients()
+            .iter()
+            .map(|f| f.determinant())
+            .fold(jmin, f64::min);
+        if before < t_hold && s.time() >= t_hold {
+            squeezed = top(&s) / top0;
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let states = s.plastic_states().unwrap_or(&[]);
+    let np = states.len().max(1) as f64;
+    let mean = states.iter().map(|p| p.plastic_strain).sum::<f64>() / np;
+    let max = states.iter().map(|p| p.plastic_strain).fold(0.0, f64::max);
+    let yielded = states.iter().filter(|p| p.plastic_strain > 1e-3).count() as f64 / np;
+    let pvol = states
+        .iter()
+        .map(|p| (p.volume_ratio - 1.0).abs())
+        .fold(0.0, f64::max);
+    Ok(SqueezeResult {
+        particles: s.particle_count(),
+        volume_error_max: vmax,
+        volume_error_end: volume(&s),
+        min_jacobian: jmin,
+        plastic_volume_error: pvol,
+        plastic_strain: (mean, max),
+        yielded_fraction: yielded,
+        height_ratio: (squeezed, top(&s) / top0),
+        wall_s,
+        steps,
+    })
 }

@@ -100,3 +100,41 @@ fn cantilever_speed_report() {
     let (ns, wps, it2, tip) = cantilever_speed(Integrator::Newmark, 2e-3, 10).unwrap();
     eprintln!("newmark dt 2e-3: {ns:.0} ns per particle-step, {wps:.1} wall s per simulated s, {it2:.2} Newton iterations per step, tip {tip:.5} m ({it})");
 }
+
+/// The report's "fail miserably" case: point sets of 162, 1016 and 2025 particles
+/// squeezed to half height by a kinematic plate, with the report's multiplicative
+/// (Bargteil) model and von Mises. No blow-up (the run returns Ok: finite, no inverted
+/// particle), volume within 2 %, a permanent set after the plate lifts, plastic strain
+/// reported. Support 2.5 spacings, hourglass weight 0.1 (the default).
+#[test]
+fn plastic_squeeze_point_sets() {
+    for n in [162, 1016, 2025] {
+        for plasticity in ["bargteil", "von-mises"] {
+            let r = plastic_squeeze(n, plasticity, 0.1)
+                .unwrap_or_else(|e| panic!("{n} points, {plasticity}: {e}"));
+            eprintln!(
+                "{n} points ({} particles), {plasticity}: volume error max {:.3} %, end {:+.3} %, min det Fe {:.3}, |det Fp − 1| ≤ {:.1e}, plastic strain mean {:.3} max {:.3}, yielded {:.0} %, height at squeeze {:.3}, after lift {:.3}, {} steps, {:.1} s wall",
+                r.particles,
+                r.volume_error_max * 100.0,
+                r.volume_error_end * 100.0,
+                r.min_jacobian,
+                r.plastic_volume_error,
+                r.plastic_strain.0,
+                r.plastic_strain.1,
+                r.yielded_fraction * 100.0,
+                r.height_ratio.0,
+                r.height_ratio.1,
+                r.steps,
+                r.wall_s
+            );
+            assert!(r.volume_error_max < 0.02, "{n} {plasticity}: volume");
+            assert!(r.min_jacobian > 0.0);
+            assert!(r.plastic_volume_error < 1e-6, "isochoric flow");
+            // Squeezed to half height, and it stays squeezed (permanent set).
+            assert!(r.height_ratio.0 < 0.55, "{:?}", r.height_ratio);
+            assert!(r.height_ratio.1 < 0.7, "{:?}", r.height_ratio);
+            assert!(r.plastic_strain.0 > 0.2 && r.yielded_fraction > 0.5);
+        }
+    }
+}
+

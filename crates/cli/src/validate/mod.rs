@@ -9,6 +9,7 @@ pub mod free_fall;
 pub mod plot;
 pub mod report;
 pub mod scaling;
+pub mod two_discretisations;
 
 use serde::Serialize;
 
@@ -143,6 +144,8 @@ pub fn run_all(quick: bool, progress: &mut dyn FnMut(&str)) -> Report {
     bar_wave::validate(quick, &mut r);
     progress("conservation (free spinning cube)");
     conservation::run(quick, &mut r);
+    progress("one scene, two discretisations (20 N bar: SPH vs MPM vs 1D reference)");
+    two_discretisations::run(quick, &mut r);
     r
 }
 
