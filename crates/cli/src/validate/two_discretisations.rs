@@ -2,16 +2,18 @@
 //! `scenes/seed_bar_4000.toml` (5 × 1 × 1 m, Neo-Hookean E = 100 Pa, ν = 0,
 //! ρ = 100 kg/m³, face x = 0 fixed) released from the static stretch of its 20 N end
 //! load (ε₀ = 0.2: nominal stress 20 Pa, stretch a = 1.2198), run by SPH (the scene's
-//! 40 × 10 × 10 particles) and by MPM (quadratic APIC, about the same particle spacing),
-//! and compared with each other and with a converged 1D answer.
+//! 40 × 10 × 10 particles, spacing 0.128 × 0.111 m) and by MPM (quadratic APIC, 2
+//! particles per cell per axis: 20 cells along L gives the same 0.125 m particle spacing,
+//! 40 cells half of it), and compared with each other and with a converged 1D answer.
 //!
 //! Why a 1D answer is exact here: with ν = 0 the Neo-Hookean law has λ = 0, so
 //! P = μ (F − F⁻ᵀ); under F = diag(a, 1, 1) the lateral stresses μ (1 − 1) vanish, so
 //! the lateral stretches stay 1 and the bar is exactly the 1D problem
 //! ρ ü = ∂P/∂X, P = μ (a − 1/a), a = ∂x/∂X. It is nonlinear (the unloading front
 //! steepens into a shock because the wave speed sqrt(P'(a)/ρ) grows as a falls), so there
-//! is no series; the reference is a 1D Lagrangian chain of 4000 elements
-//! (central differences), whose period is converged to < 0.1 % (checked against 2000).
+//! is no series; the reference is a 1D Lagrangian chain of 2000 elements (velocity
+//! Verlet), whose period is converged to 1e−4 (1000 / 2000 / 4000 / 8000 elements:
+//! 19.9054 / 19.9047 / 19.9049 / 19.9048 s over the 41 s window).
 //!
 //! Rows: the period of each solver against the reference, the SPH–MPM period
 //! difference (issue 4: within 5 %) and the RMS difference of their free-end
@@ -208,36 +210,35 @@ pub fn mpm_bar(cells: usize, a0: f64, t_end: f64) -> Result<(Trajectory, f64, us
 }
 
 /// The case: SPH vs MPM vs the 1D reference on the 20 N bar (`quick`: 25 s, one period
-/// of crossings; full: 41 s, two periods).
+/// of crossings, MPM at 20 cells; full: 41 s, two periods, MPM at 20 and 40 cells).
 pub fn run(quick: bool, r: &mut Report) {
     let case = "bar-20N-two-discretisations";
     let t_end = if quick { 25.0 } else { 41.0 };
     let a0 = neo_hookean_stretch(E, EPS0);
     let u0 = (a0 - 1.0) * L;
     let t_ref = Instant::now();
-    let reference = reference_1d(4000, a0, L, t_end, 0.01);
+    let reference = reference_1d(2000, a0, L, t_end, 0.01);
     let ref_wall = t_ref.elapsed().as_secs_f64();
     let p_ref = period_from_crossings(&reference);
     r.notes.push(format!(
-        "20 N bar: 1D reference (4000 elements) period {p_ref:.4} s (linear theory 4L/c = 20 s), initial end displacement {u0:.4} m"
+        "20 N bar: 1D reference (2000 elements) period {p_ref:.4} s (linear theory 4L/c = 20 s), initial end displacement {u0:.4} m"
     ));
     r.results.push(CaseResult::info(
         case,
         "1d-reference",
         "Lagrangian chain, velocity Verlet",
-        "4000 elements",
+        "2000 elements",
         "period (s)",
         p_ref,
         ref_wall,
     ));
     let sph = bar4000_trajectory(EPS0, Integrator::SymplecticEuler, None, t_end);
-    let mpm = mpm_bar(40, a0, t_end);
     let mut curves = vec![(
         "1D reference".to_string(),
         reference.iter().step_by(10).cloned().collect::<Vec<_>>(),
         true,
     )];
-    let mut sph_traj = None;
+    let mut sph_traj: Option<(Trajectory, f64)> = None;
     match sph {
         Ok(tr) => {
             let traj: Trajectory = tr.t.iter().copied().zip(tr.u.iter().copied()).collect();
@@ -274,77 +275,79 @@ pub fn run(quick: bool, r: &mut Report) {
             ));
         }
     }
-    let mut mpm_traj = None;
-    match mpm {
-        Ok((traj, wall, n)) => {
-            let p = period_from_crossings(&traj);
-            r.results.push(CaseResult::below(
-                case,
-                "mpm",
-                "quadratic APIC f64",
-                format!("40 cells along L, {n} particles"),
-                "|period / reference − 1|",
-                (p / p_ref - 1.0).abs(),
-                0.05,
-                wall,
-            ));
-            let stride = (traj.len() / 300).max(1);
-            curves.push((
-                "MPM".into(),
-                traj.iter().step_by(stride).cloned().collect(),
-                false,
-            ));
-            mpm_traj = Some((traj, p));
+    let cells_list: &[usize] = if quick { &[20] } else { &[20, 40] };
+    for &cells in cells_list {
+        match mpm_bar(cells, a0, t_end) {
+            Ok((traj, wall, n)) => {
+                let p = period_from_crossings(&traj);
+                let res = format!("{cells} cells along L, {n} particles");
+                r.results.push(CaseResult::below(
+                    case,
+                    "mpm",
+                    "quadratic APIC f64",
+                    res.clone(),
+                    "|period / reference − 1|",
+                    (p / p_ref - 1.0).abs(),
+                    0.05,
+                    wall,
+                ));
+                let stride = (traj.len() / 300).max(1);
+                curves.push((
+                    format!("MPM {cells} cells"),
+                    traj.iter().step_by(stride).cloned().collect(),
+                    false,
+                ));
+                if let Some((ts, ps)) = &sph_traj {
+                    let dp = (ps / p - 1.0).abs();
+                    r.results.push(CaseResult::below(
+                        case,
+                        "sph vs mpm",
+                        "same scene",
+                        format!("4000 SPH particles / {res}"),
+                        "|period SPH / period MPM − 1|",
+                        dp,
+                        0.05,
+                        0.0,
+                    ));
+                    let samples = 400;
+                    let rms = ((0..=samples)
+                        .map(|k| {
+                            let t = t_end * k as f64 / samples as f64;
+                            (at(ts, t) - at(&traj, t)).powi(2)
+                        })
+                        .sum::<f64>()
+                        / (samples + 1) as f64)
+                        .sqrt();
+                    r.results.push(CaseResult::info(
+                        case,
+                        "sph vs mpm",
+                        "same scene",
+                        format!("4000 SPH particles / {res}"),
+                        "RMS(u_SPH − u_MPM) / u(0)",
+                        rms / u0,
+                        0.0,
+                    ));
+                    r.notes.push(format!(
+                        "20 N bar: period SPH {ps:.4} s, MPM ({cells} cells) {p:.4} s, reference {p_ref:.4} s; SPH−MPM period difference {:.2} %, RMS trajectory difference {:.2} % of u(0)",
+                        dp * 100.0,
+                        rms / u0 * 100.0
+                    ));
+                }
+            }
+            Err(e) => {
+                r.notes.push(format!("20 N bar MPM {cells} cells failed: {e}"));
+                r.results.push(CaseResult::below(
+                    case,
+                    "mpm",
+                    "quadratic APIC f64",
+                    format!("{cells} cells"),
+                    "|period / reference − 1|",
+                    f64::INFINITY,
+                    0.05,
+                    0.0,
+                ));
+            }
         }
-        Err(e) => {
-            r.notes.push(format!("20 N bar MPM failed: {e}"));
-            r.results.push(CaseResult::below(
-                case,
-                "mpm",
-                "quadratic APIC f64",
-                "40 cells",
-                "|period / reference − 1|",
-                f64::INFINITY,
-                0.05,
-                0.0,
-            ));
-        }
-    }
-    if let (Some((ts, ps)), Some((tm, pm))) = (&sph_traj, &mpm_traj) {
-        let dp = (ps / pm - 1.0).abs();
-        r.results.push(CaseResult::below(
-            case,
-            "sph vs mpm",
-            "same scene",
-            "4000 SPH particles / 40-cell MPM",
-            "|period SPH / period MPM − 1|",
-            dp,
-            0.05,
-            0.0,
-        ));
-        let samples = 400;
-        let rms = ((0..=samples)
-            .map(|k| {
-                let t = t_end * k as f64 / samples as f64;
-                (at(ts, t) - at(tm, t)).powi(2)
-            })
-            .sum::<f64>()
-            / (samples + 1) as f64)
-            .sqrt();
-        r.results.push(CaseResult::info(
-            case,
-            "sph vs mpm",
-            "same scene",
-            "4000 SPH particles / 40-cell MPM",
-            "RMS(u_SPH − u_MPM) / u(0)",
-            rms / u0,
-            0.0,
-        ));
-        r.notes.push(format!(
-            "20 N bar: period SPH {ps:.4} s, MPM {pm:.4} s, reference {p_ref:.4} s; SPH−MPM period difference {:.2} %, RMS trajectory difference {:.2} % of u(0)",
-            dp * 100.0,
-            rms / u0 * 100.0
-        ));
     }
     r.plots.push(Plot {
         file: "bar_20n_sph_mpm.svg".into(),
@@ -370,10 +373,21 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "long (about a minute): prints the full case"]
+    #[ignore = "convergence of the 1D reference"]
+    fn reference_1d_convergence() {
+        let a0 = neo_hookean_stretch(E, EPS0);
+        for n in [1000, 2000, 4000, 8000] {
+            let p = period_from_crossings(&reference_1d(n, a0, L, 41.0, 0.01));
+            let q = period_from_crossings(&reference_1d(n, a0, L, 25.0, 0.01));
+            eprintln!("{n} elements: period {p:.5} s (41 s window), {q:.5} s (25 s window)");
+        }
+    }
+
+    #[test]
+    #[ignore = "long (about 20 s): prints the case (DEFORM_QUICK=1: the quick variant)"]
     fn bar_20n_full() {
         let mut r = Report::default();
-        run(false, &mut r);
+        run(std::env::var("DEFORM_QUICK").is_ok(), &mut r);
         for row in &r.results {
             eprintln!("{row:?}");
         }
