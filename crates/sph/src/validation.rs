@@ -147,16 +147,38 @@ pub fn bar4000_trajectory(
     })
 }
 
+/// Period from the crossings of the mean of `s` in both directions, s: the mean of
+/// c[k+2] − c[k], or 2 (c[1] − c[0]) with two crossings (NaN with fewer).
+pub fn period_from_crossings(t: &[f64], s: &[f64]) -> f64 {
+    let mean = s.iter().sum::<f64>() / s.len().max(1) as f64;
+    let mut c = Vec::new();
+    for k in 1..s.len() {
+        let (a, b) = (s[k - 1] - mean, s[k] - mean);
+        if (a < 0.0) != (b < 0.0) && a != b {
+            c.push(t[k - 1] + (t[k] - t[k - 1]) * (-a / (b - a)));
+        }
+    }
+    match c.len() {
+        0 | 1 => f64::NAN,
+        2 => 2.0 * (c[1] - c[0]),
+        _ => {
+            let d: Vec<f64> = c.windows(3).map(|w| w[2] - w[0]).collect();
+            d.iter().sum::<f64>() / d.len() as f64
+        }
+    }
+}
+
 /// The 4000-particle bar (5 m, E = 100, ρ = 100, ν = 0) released from ε0: returns
 /// (period error, amplitude error, max deviation from the series / (ε0 L), wall s, steps)
-/// over two periods (40 s), explicit (dt from CFL) or implicit Newmark at `dt`.
+/// over `t_end` seconds (40: two periods), explicit (dt from CFL) or implicit at `dt`.
+/// The period is taken from the crossings of the mean in both directions.
 pub fn bar4000(
     eps0: f64,
     integrator: Integrator,
     dt: Option<f64>,
+    t_end: f64,
 ) -> Result<(f64, f64, f64, f64, usize), SphError> {
     let (l, c) = (5.0, 1.0);
-    let t_end = 2.0 * 4.0 * l / c;
     let BarTrajectory {
         t,
         u,
@@ -180,7 +202,7 @@ pub fn bar4000(
         .map(|(&t, &u)| (u - series(t)).abs())
         .fold(0.0, f64::max)
         / amp_ref;
-    let p = period(&t, &u);
+    let p = period_from_crossings(&t, &u);
     let amp = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let min = u.iter().fold(0.0f64, |m, &v| m.min(v));
     let amp_meas = 0.5 * (amp.max(u[0]) - min);
@@ -513,4 +535,139 @@ pub fn plastic_squeeze(
         wall_s,
         steps,
     })
+}
+
+/// One SPH run of the bar wave of `deform bench` (`shared/DESIGN.md` §5, the same bar and
+/// error measure as the MPM sweep): L = 5 m, E = 100 Pa, ρ = 100 kg/m³, ν = 0,
+/// Neo-Hookean, ε0 = 0.002, `n` node-centred particles along L and 5 × 5 across a
+/// section of 4 spacings (with ν = 0 the 1D answer does not depend on it), face x = 0
+/// fixed; one period (20 s). Error: RMS over the period of the free face's
+/// displacement minus the series at X = L, relative to ε0 L.
+#[derive(Clone, Debug)]
+pub struct BarWaveRun {
+    /// RMS error / (ε0 L).
+    pub error: f64,
+    /// Wall time of the stepping, s.
+    pub wall_s: f64,
+    /// Particles.
+    pub particles: usize,
+    /// Steps.
+    pub steps: usize,
+    /// Newton iterations (implicit), total.
+    pub newton_iterations: u64,
+}
+
+/// Runs [`BarWaveRun`]'s case with `kernel`, `integrator` and `dt` (None: ½ of the CFL
+/// step), for `periods` periods of 20 s.
+pub fn bar_wave(
+    n: usize,
+    kernel: crate::KernelKind,
+    integrator: Integrator,
+    dt: Option<f64>,
+    periods: f64,
+) -> Result<BarWaveRun, SphError> {
+    let (l, c, eps0) = (5.0, 1.0, 0.002);
+    let dx = l / (n as f64 - 1.0);
+    let b = 4.0 * dx;
+    let set = ParticleSet::lattice_per_axis([0.0; 3], [l, b, b], [dx, dx, dx], Centering::Node)?;
+    let params = SphParams {
+        integrator,
+        kernel,
+        support: Support::Spacings(2.5),
+        ..Default::default()
+    };
+    let a = neo_hookean_stretch(100.0, eps0);
+    let mut s = SphSolver::new(
+        vec![body(set, law("neo-hookean", 100.0, 0.0)?, 100.0, Some(a))],
+        params,
+        fixed_free(0.0, l - 1e-6),
+    )?;
+    let dt = dt.unwrap_or(0.5 * s.stable_dt());
+    let t_end = periods * 4.0 * l / c;
+    let start = std::time::Instant::now();
+    let (t, x) = run(&mut s, dt, t_end)?;
+    let wall_s = start.elapsed().as_secs_f64();
+    let amp = (a - 1.0) * l;
+    let series = |t: f64| -> f64 {
+        (1..400)
+            .map(|k| {
+                let m = (2 * k - 1) as f64;
+                let w = m * std::f64::consts::PI * c / (2.0 * l);
+                8.0 * amp * (w * t).cos() / (m * m * std::f64::consts::PI.powi(2))
+            })
+            .sum()
+    };
+    let e: Vec<f64> = t
+        .iter()
+        .zip(&x)
+        .map(|(&t, p)| p[0] - l - series(t))
+        .collect();
+    let (mut num, mut den) = (0.0, 0.0);
+    for k in 1..t.len() {
+        let w = t[k] - t[k - 1];
+        num += 0.5 * w * (e[k - 1] * e[k - 1] + e[k] * e[k]);
+        den += w;
+    }
+    Ok(BarWaveRun {
+        error: (num / den.max(1e-300)).sqrt() / amp,
+        wall_s,
+        particles: s.particle_count(),
+        steps: t.len() - 1,
+        newton_iterations: s.stats().total_newton_iterations,
+    })
+}
+
+/// RMS over all pairs of the relative pair error |ε_ij| / |X_ij|, ε_ij = F_i X_ij − x_ij
+/// (Ganzenmüller 2015): the non-affine part of the motion that the corrected gradient
+/// does not see, i.e. the amplitude of the zero-energy (hourglass) modes.
+pub fn hourglass_measure(s: &SphSolver) -> f64 {
+    let m = &s.model;
+    let (x, f) = (&s.x, &s.fields.f);
+    let (mut sum, mut n) = (0.0, 0usize);
+    for i in 0..m.nl.len() {
+        for p in m.nl.pairs(i) {
+            let j = m.nl.index[p] as usize;
+            let xr = m.cg.xr[p];
+            let e = crate::kugelstadt2021_hourglass::error_vector(&f[i], &xr, &x[i], &x[j]);
+            sum += e.norm_squared() / xr.norm_squared();
+            n += 1;
+        }
+    }
+    (sum / n.max(1) as f64).sqrt()
+}
+
+/// Zero-energy-mode control on and off: the clamped bar of `shared/BENCH.md` in bending
+/// (v_y = 0.05 (x/L)² m/s), explicit at `dt` for `t_end` s with hourglass weight
+/// `alpha`. Returns per step (t, free-end y displacement, [`hourglass_measure`]), or the
+/// failure (a non-finite or inverted state ends the run: the error is returned with the
+/// samples so far in the `Ok` branch's last entry time).
+pub fn hourglass_study(
+    alpha: f64,
+    dt: f64,
+    t_end: f64,
+) -> Result<(Vec<(f64, f64, f64)>, Option<String>), SphError> {
+    let set = ParticleSet::lattice([-0.03, 0.0, 0.0], [0.5, 0.05, 0.05], 0.01, Centering::Cell)?;
+    let params = SphParams {
+        hourglass: alpha,
+        ..Default::default()
+    };
+    let mut boundary = fixed_free(0.0, 0.49);
+    boundary.velocity_profile = Some((1, 0, 0.05, 0.5, 2.0));
+    let mut s = SphSolver::new(
+        vec![body(set, law("neo-hookean", 1e6, 0.3)?, 1000.0, None)],
+        params,
+        boundary,
+    )?;
+    let mut r = Vec::new();
+    s.probe_readings(&mut r);
+    let y0 = r[0].position[1];
+    let mut out = vec![(0.0, 0.0, hourglass_measure(&s))];
+    while s.time() < t_end - 1e-12 {
+        if let Err(e) = s.step(dt) {
+            return Ok((out, Some(e.to_string())));
+        }
+        s.probe_readings(&mut r);
+        out.push((s.time(), r[0].position[1] - y0, hourglass_measure(&s)));
+    }
+    Ok((out, None))
 }

@@ -44,7 +44,8 @@ fn bar8_large_stretch_neo_hookean_is_stable() {
 #[test]
 #[ignore = "long study (~1 min): the 4000-particle bar against the triangle-wave series"]
 fn bar4000_small_matches_series() {
-    let (dp, da, dev, wall, steps) = bar4000(0.002, Integrator::SymplecticEuler, None).unwrap();
+    let (dp, da, dev, wall, steps) =
+        bar4000(0.002, Integrator::SymplecticEuler, None, 40.0).unwrap();
     eprintln!("explicit: period {:+.2} %, amplitude {:+.2} %, max deviation {:.2} of ε0 L, {wall:.1} s wall, {steps} steps", dp * 100.0, da * 100.0, dev);
     assert!(dp.abs() < 0.03 && da.abs() < 0.05);
 }
@@ -87,7 +88,8 @@ fn cantilever_euler_bernoulli() {
 #[ignore = "long study: implicit Newmark on the 4000-particle bar (wall time and error)"]
 fn bar4000_small_implicit() {
     for dt in [0.1, 0.25] {
-        let (dp, da, dev, wall, steps) = bar4000(0.002, Integrator::Newmark, Some(dt)).unwrap();
+        let (dp, da, dev, wall, steps) =
+            bar4000(0.002, Integrator::Newmark, Some(dt), 40.0).unwrap();
         eprintln!("newmark dt {dt}: period {:+.2} %, amplitude {:+.2} %, max deviation {:.2} of ε0 L, {wall:.1} s wall, {steps} steps", dp * 100.0, da * 100.0, dev);
     }
 }
@@ -138,3 +140,16 @@ fn plastic_squeeze_point_sets() {
     }
 }
 
+#[test]
+#[ignore = "study: zero-energy-mode control on/off on the clamped bar in bending"]
+fn hourglass_on_off() {
+    for alpha in [0.0, 0.1] {
+        let (s, fail) = hourglass_study(alpha, 1e-4, 1.0).unwrap();
+        let last = s[s.len() - 1];
+        let max = s.iter().map(|p| p.2).fold(0.0, f64::max);
+        eprintln!(
+            "α {alpha}: t {:.3} tip {:.5} m, hourglass measure end {:.3e} max {max:.3e}, {fail:?}",
+            last.0, last.1, last.2
+        );
+    }
+}

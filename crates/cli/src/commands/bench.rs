@@ -12,6 +12,7 @@ use deform_mpm::{Kernel, Transfer};
 
 use crate::validate::bar_wave::{self, BarConfig};
 use crate::validate::scaling::{self, ScalingPoint};
+use crate::validate::sph_bench;
 use crate::validate::{plot, Plot};
 use crate::CliError;
 
@@ -27,6 +28,12 @@ pub struct BenchArgs {
     /// Finest bar resolution (cells along L) of the sweep.
     #[arg(long, default_value_t = 320)]
     pub max_cells: usize,
+    /// Which solver to benchmark: `all`, `mpm` or `sph`.
+    #[arg(long, default_value = "all", value_parser = ["all", "mpm", "sph"])]
+    pub solver: String,
+    /// Finest SPH bar resolution (particles along L) of the sweep.
+    #[arg(long, default_value_t = 160)]
+    pub sph_max_particles: usize,
 }
 
 /// One sweep point.
@@ -50,7 +57,9 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         let n = cells[cells.len() - 1] * 2;
         cells.push(n);
     }
-    for &f32 in &[false, true] {
+    let do_mpm = args.solver != "sph";
+    let do_sph = args.solver != "mpm";
+    for &f32 in if do_mpm { &[false, true][..] } else { &[][..] } {
         for kernel in [Kernel::Quadratic, Kernel::Cubic] {
             for transfer in [Transfer::Apic, Transfer::PicFlip] {
                 for &n in &cells {
@@ -82,6 +91,42 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             }
         }
     }
+    // SPH: the same bar and error measure (validate::sph_bench).
+    let mut sph_md = String::new();
+    let mut sph_json = serde_json::Value::Null;
+    if do_sph {
+        for cfg in sph_bench::sweep_configs(args.sph_max_particles) {
+            match sph_bench::run_config(&cfg) {
+                Ok((error, wall_s, particles, steps)) => {
+                    eprintln!(
+                        "[{:7.1} s] sph bar {} {:4} particles along L: error {error:.3e}, {wall_s:.2} s",
+                        t0.elapsed().as_secs_f64(),
+                        cfg.variant(),
+                        cfg.n
+                    );
+                    sweep.push(SweepPoint {
+                        solver: "sph".into(),
+                        variant: cfg.variant(),
+                        cells: cfg.n,
+                        particles,
+                        steps,
+                        error,
+                        wall_s,
+                    });
+                }
+                Err(e) => eprintln!("sph bar {} {}: {e}", cfg.variant(), cfg.n),
+            }
+        }
+        let mut progress = |m: &str| eprintln!("[{:7.1} s] {m}", t0.elapsed().as_secs_f64());
+        let (cant_md, cant_json) = sph_bench::cantilever_table(&mut progress);
+        let (bar_md, bar_json) = sph_bench::bar4000_table(&mut progress);
+        let _ = write!(
+            sph_md,
+            "## SPH: cantilever of shared/BENCH.md (7800 particles, 2 threads)\n\n{cant_md}\n## SPH: implicit vs explicit on the 4000-particle bar (0.2 N, 20 s)\n\n{bar_md}\n"
+        );
+        println!("{sph_md}");
+        sph_json = serde_json::json!({ "cantilever": cant_json, "bar4000_20s": bar_json });
+    }
     // Pareto front: no other point is both faster and more accurate.
     let mut sorted: Vec<&SweepPoint> = sweep.iter().filter(|p| p.error.is_finite()).collect();
     sorted.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
@@ -93,7 +138,12 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             front.push((p.wall_s, p.error));
         }
     }
-    let cheapest = sorted.iter().find(|p| p.error <= 0.01);
+    let cheapest = sorted.iter().find(|p| p.solver == "mpm" && p.error <= 0.01);
+    let cheapest_sph = sorted.iter().find(|p| p.solver == "sph" && p.error <= 0.01);
+    let best_sph = sorted
+        .iter()
+        .filter(|p| p.solver == "sph")
+        .fold(f64::INFINITY, |m, p| m.min(p.error));
     let mut md = String::new();
     let _ = writeln!(md, "| solver | variant | cells along L | particles | steps | error (RMS / ε₀L) | wall time (s) |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
@@ -111,8 +161,25 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         ),
         None => format!(
             "no MPM configuration of the sweep reached 1 % error on the bar wave (best {:.3e}); finer grids are needed",
-            best
+            sorted
+                .iter()
+                .filter(|p| p.solver == "mpm")
+                .fold(f64::INFINITY, |m, p| m.min(p.error))
         ),
+    };
+    let cheapest_sph_text = match cheapest_sph {
+        Some(p) => format!(
+            "cheapest SPH configuration reaching 1 % error on the bar wave: {} at {} particles along L ({} particles), error {:.3e}, {:.3} s",
+            p.variant, p.cells, p.particles, p.error, p.wall_s
+        ),
+        None => format!(
+            "no SPH configuration of the sweep reached 1 % error on the bar wave (best {best_sph:.3e})"
+        ),
+    };
+    let cheapest_text = if do_sph {
+        format!("{cheapest_text}; {cheapest_sph_text}")
+    } else {
+        cheapest_text
     };
     println!("{md}\n{cheapest_text}\n");
     // Scaling.
@@ -123,6 +190,9 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         sides.push(args.max_side);
     }
     let mut scal: Vec<ScalingPoint> = Vec::new();
+    if !do_mpm {
+        sides.clear();
+    }
     for &m in &sides {
         for threads in [1usize, 2] {
             let steps = (2_000_000 / (m * m * m)).clamp(10, 400);
@@ -158,14 +228,17 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     let total = t0.elapsed().as_secs_f64();
     std::fs::create_dir_all(&args.out).map_err(CliError::run)?;
     let mut curves = Vec::new();
-    let mut variants: Vec<String> = sweep.iter().map(|p| p.variant.clone()).collect();
+    let mut variants: Vec<(String, String)> = sweep
+        .iter()
+        .map(|p| (p.solver.clone(), p.variant.clone()))
+        .collect();
     variants.dedup();
-    for v in &variants {
+    for (solver, v) in &variants {
         curves.push((
-            format!("mpm {v}"),
+            format!("{solver} {v}"),
             sweep
                 .iter()
-                .filter(|p| &p.variant == v)
+                .filter(|p| &p.variant == v && &p.solver == solver)
                 .map(|p| (p.wall_s, p.error))
                 .collect(),
             true,
@@ -174,7 +247,13 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
     curves.push(("Pareto front".into(), front, true));
     let pareto = Plot {
         file: "pareto.svg".into(),
-        title: "bar wave: error vs wall time (MPM)".into(),
+        title: if do_sph && do_mpm {
+            "bar wave: error vs wall time (MPM and SPH)".into()
+        } else if do_sph {
+            "bar wave: error vs wall time (SPH)".into()
+        } else {
+            "bar wave: error vs wall time (MPM)".into()
+        },
         x_label: "wall time (s)".into(),
         y_label: "RMS error / (ε₀ L)".into(),
         log: true,
@@ -204,13 +283,15 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         plot::write_svg(p, &args.out.join(&p.file)).map_err(CliError::run)?;
     }
     let command = format!(
-        "deform bench --out {} --max-side {} --max-cells {}",
+        "deform bench --out {} --max-side {} --max-cells {} --solver {} --sph-max-particles {}",
         args.out.display(),
         args.max_side,
-        args.max_cells
+        args.max_cells,
+        args.solver,
+        args.sph_max_particles
     );
     let doc = format!(
-        "# deform bench\n\nCommand: `{command}`; total wall time {total:.1} s (shared, loaded machine).\n\n## Bar wave: error vs wall time\n\n{md}\n{cheapest_text}.\n\n![Pareto](pareto.svg)\n\n## Scaling\n\n{smd}\n![scaling](scaling.svg)\n"
+        "# deform bench\n\nCommand: `{command}`; total wall time {total:.1} s (shared, loaded machine).\n\n## Bar wave: error vs wall time\n\n{md}\n{cheapest_text}.\n\n![Pareto](pareto.svg)\n\n{sph_md}## Scaling\n\n{smd}\n![scaling](scaling.svg)\n"
     );
     std::fs::write(args.out.join("benchmarks.md"), doc).map_err(CliError::run)?;
     let json = serde_json::json!({
@@ -219,6 +300,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         "bar_wave": sweep,
         "cheapest_1_percent": cheapest_text,
         "scaling": scal,
+        "sph": sph_json,
     });
     std::fs::write(
         args.out.join("bench.json"),

@@ -9,6 +9,7 @@ pub mod free_fall;
 pub mod plot;
 pub mod report;
 pub mod scaling;
+pub mod sph_bench;
 pub mod two_discretisations;
 
 use serde::Serialize;

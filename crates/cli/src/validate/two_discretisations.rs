@@ -335,7 +335,8 @@ pub fn run(quick: bool, r: &mut Report) {
                 }
             }
             Err(e) => {
-                r.notes.push(format!("20 N bar MPM {cells} cells failed: {e}"));
+                r.notes
+                    .push(format!("20 N bar MPM {cells} cells failed: {e}"));
                 r.results.push(CaseResult::below(
                     case,
                     "mpm",

@@ -1,0 +1,158 @@
+//! The SPH part of `deform bench`: the bar-wave sweep (resolution × kernel × integrator,
+//! the same bar and error measure as the MPM sweep), the speed of the `shared/BENCH.md`
+//! cantilever (explicit and implicit), and implicit against explicit on the report's
+//! 4000-particle bar over 20 s (wall time and error against the series).
+
+use std::fmt::Write as _;
+
+use deform_sph::validation::{bar4000, bar_wave, cantilever_speed};
+use deform_sph::{Integrator, KernelKind};
+
+/// One SPH sweep configuration.
+#[derive(Clone, Copy, Debug)]
+pub struct SphBarConfig {
+    /// Particles along L.
+    pub n: usize,
+    /// Kernel.
+    pub kernel: KernelKind,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Time step (None: ½ of the CFL step), s.
+    pub dt: Option<f64>,
+}
+
+impl SphBarConfig {
+    /// `cubic explicit`, `cosine newmark dt 0.1` …
+    pub fn variant(&self) -> String {
+        let k = match self.kernel {
+            KernelKind::CubicSpline => "cubic",
+            KernelKind::Cosine => "cosine",
+        };
+        match self.dt {
+            Some(dt) => format!("{k} {} dt {dt}", self.integrator.name()),
+            None => format!("{k} {}", self.integrator.name()),
+        }
+    }
+}
+
+/// The sweep's configurations up to `max_n` particles along L.
+pub fn sweep_configs(max_n: usize) -> Vec<SphBarConfig> {
+    let mut out = Vec::new();
+    let ns: Vec<usize> = [20usize, 40, 80, 160, 320]
+        .into_iter()
+        .filter(|&n| n <= max_n)
+        .collect();
+    for kernel in [KernelKind::CubicSpline, KernelKind::Cosine] {
+        for &n in &ns {
+            out.push(SphBarConfig {
+                n,
+                kernel,
+                integrator: Integrator::SymplecticEuler,
+                dt: None,
+            });
+        }
+    }
+    // Implicit steps cost a two-ring Hessian assembly (O(stencil²) per particle) and a
+    // sparse Cholesky per Newton iteration: only the coarse bars.
+    for dt in [0.2] {
+        for &n in ns.iter().filter(|&&n| n <= 40) {
+            out.push(SphBarConfig {
+                n,
+                kernel: KernelKind::CubicSpline,
+                integrator: Integrator::Newmark,
+                dt: Some(dt),
+            });
+        }
+    }
+    out
+}
+
+/// One sweep point: (error, wall s, particles, steps), or the failure.
+pub fn run_config(cfg: &SphBarConfig) -> Result<(f64, f64, usize, usize), String> {
+    bar_wave(cfg.n, cfg.kernel, cfg.integrator, cfg.dt, 1.0)
+        .map(|r| (r.error, r.wall_s, r.particles, r.steps))
+        .map_err(|e| e.to_string())
+}
+
+/// The cantilever speed table (markdown) and its JSON.
+pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::Value) {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "| integrator | dt (s) | timed steps | ns per particle-step | wall s per simulated s | Newton iterations per step | tip deflection at the end (m) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let mut json = Vec::new();
+    for (integrator, dt, steps) in [
+        (Integrator::SymplecticEuler, 1e-4, 200usize),
+        (Integrator::Newmark, 2e-3, 10),
+    ] {
+        progress(&format!("cantilever {} dt {dt}", integrator.name()));
+        match cantilever_speed(integrator, dt, steps) {
+            Ok((ns, wps, it, tip)) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {dt:e} | {steps} | {ns:.0} | {wps:.2} | {it:.2} | {tip:.5} |",
+                    integrator.name()
+                );
+                json.push(serde_json::json!({
+                    "integrator": integrator.name(), "dt": dt, "steps": steps,
+                    "ns_per_particle_step": ns, "wall_s_per_simulated_s": wps,
+                    "newton_iterations_per_step": it, "tip_deflection_m": tip,
+                }));
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {dt:e} | {steps} | failed: {e} | | | |",
+                    integrator.name()
+                );
+            }
+        }
+    }
+    (md, serde_json::Value::Array(json))
+}
+
+/// Implicit vs explicit on the 4000-particle bar (0.2 N, ε0 = 0.002), 20 s simulated
+/// (one period): markdown and JSON.
+pub fn bar4000_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::Value) {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "| integrator | dt (s) | steps | wall s for 20 s | period error | amplitude error | max deviation from the series / (ε₀ L) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let mut json = Vec::new();
+    for (integrator, dt) in [
+        (Integrator::SymplecticEuler, None),
+        (Integrator::Newmark, Some(0.1)),
+        (Integrator::Newmark, Some(0.25)),
+    ] {
+        progress(&format!("4000-particle bar {} {dt:?}", integrator.name()));
+        match bar4000(0.002, integrator, dt, 20.0) {
+            Ok((dp, da, dev, wall, steps)) => {
+                let dts = dt.map_or("CFL/2".to_string(), |d| format!("{d}"));
+                let _ = writeln!(
+                    md,
+                    "| {} | {dts} | {steps} | {wall:.2} | {:+.2} % | {:+.2} % | {dev:.3} |",
+                    integrator.name(),
+                    dp * 100.0,
+                    da * 100.0
+                );
+                json.push(serde_json::json!({
+                    "integrator": integrator.name(), "dt": dt, "steps": steps,
+                    "wall_s": wall, "period_error": dp, "amplitude_error": da,
+                    "max_deviation": dev,
+                }));
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {dt:?} | failed: {e} | | | | |",
+                    integrator.name()
+                );
+            }
+        }
+    }
+    (md, serde_json::Value::Array(json))
+}
