@@ -38,7 +38,7 @@ impl SphBarConfig {
 /// The sweep's configurations up to `max_n` particles along L.
 pub fn sweep_configs(max_n: usize) -> Vec<SphBarConfig> {
     let mut out = Vec::new();
-    let ns: Vec<usize> = [20usize, 40, 80, 160, 320]
+    let ns: Vec<usize> = [20usize, 40, 80, 100, 160, 320]
         .into_iter()
         .filter(|&n| n <= max_n)
         .collect();
