@@ -636,16 +636,18 @@ pub fn hourglass_measure(s: &SphSolver) -> f64 {
     (sum / n.max(1) as f64).sqrt()
 }
 
+/// Samples (t s, free-end y displacement m, [`hourglass_measure`]) of [`hourglass_study`].
+pub type HourglassSamples = Vec<(f64, f64, f64)>;
+
 /// Zero-energy-mode control on and off: the clamped bar of `shared/BENCH.md` in bending
 /// (v_y = 0.05 (x/L)² m/s), explicit at `dt` for `t_end` s with hourglass weight
-/// `alpha`. Returns per step (t, free-end y displacement, [`hourglass_measure`]), or the
-/// failure (a non-finite or inverted state ends the run: the error is returned with the
-/// samples so far in the `Ok` branch's last entry time).
+/// `alpha`. Returns the samples of every step and, if a step failed (non-finite or
+/// inverted state), its error (the samples then end there).
 pub fn hourglass_study(
     alpha: f64,
     dt: f64,
     t_end: f64,
-) -> Result<(Vec<(f64, f64, f64)>, Option<String>), SphError> {
+) -> Result<(HourglassSamples, Option<String>), SphError> {
     let set = ParticleSet::lattice([-0.03, 0.0, 0.0], [0.5, 0.05, 0.05], 0.01, Centering::Cell)?;
     let params = SphParams {
         hourglass: alpha,
