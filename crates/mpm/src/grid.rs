@@ -9,6 +9,7 @@
 //! every block coordinate) are disjoint: their scatters can run in parallel.
 
 use deform_core::{Real, Vec3};
+use rayon::prelude::*;
 
 use crate::kernel::Stencil;
 
@@ -24,10 +25,20 @@ pub(crate) const LOCAL_NODES: usize = LOCAL * LOCAL * LOCAL;
 const EMPTY: u32 = u32::MAX;
 const KEY_BIAS: i64 = 1 << 20;
 
+/// Particles per parallel task of the binning.
+const BIN_CHUNK: usize = 4096;
+
 #[inline(always)]
 fn pack(c: [i32; 3]) -> u64 {
     let p = |x: i32| ((x as i64 + KEY_BIAS) as u64) & 0x1f_ffff;
     (p(c[0]) << 42) | (p(c[1]) << 21) | p(c[2])
+}
+
+/// Inverse of [`pack`] (block coordinates are within ±2²⁰ by the domain check).
+#[inline(always)]
+fn unpack(key: u64) -> [i32; 3] {
+    let u = |s: u32| (((key >> s) & 0x1f_ffff) as i64 - KEY_BIAS) as i32;
+    [u(42), u(21), u(0)]
 }
 
 /// Open-addressing hash map from packed block coordinates to block ids. Cleared in
@@ -130,6 +141,8 @@ pub(crate) struct Grid<T> {
     pub colors: [Vec<u32>; 8],
     block_of: Vec<u32>,
     counts: Vec<u32>,
+    /// Packed block coordinates per particle (computed in parallel).
+    keys: Vec<u64>,
 }
 
 impl<T: Real> Grid<T> {
@@ -145,15 +158,25 @@ impl<T: Real> Grid<T> {
         self.coords.clear();
         self.counts.clear();
         self.block_of.clear();
+        // The block of every particle, in parallel (a fixed chunking: the keys are the
+        // same whatever the thread count); the map insertions below stay serial and
+        // cheap because particles are stored in block order (runs of equal keys).
+        self.keys.resize(x.len(), 0);
+        self.keys
+            .par_chunks_mut(BIN_CHUNK)
+            .zip(x.par_chunks(BIN_CHUNK))
+            .for_each(|(k, x)| {
+                for (k, p) in k.iter_mut().zip(x) {
+                    *k = pack(block_of_particle::<T, K>(p, origin, inv_dx));
+                }
+            });
         let mut last_key = u64::MAX;
         let mut last_id = 0u32;
-        for p in x {
-            let c = block_of_particle::<T, K>(p, origin, inv_dx);
-            let key = pack(c);
+        for &key in &self.keys {
             if key != last_key {
                 let (id, new) = self.map.get_or_insert(key, self.coords.len() as u32);
                 if new {
-                    self.coords.push(c);
+                    self.coords.push(unpack(key));
                     self.counts.push(0);
                 }
                 last_key = key;
@@ -233,4 +256,21 @@ pub(crate) fn block_of_particle<T: Real, K: Stencil>(
 #[inline(always)]
 pub(crate) fn local_index(a: usize, b: usize, c: usize) -> usize {
     ((a * LOCAL + b) * LOCAL + c) & (LOCAL_NODES - 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn block_keys_round_trip() {
+        for c in [
+            [0, 0, 0],
+            [-1, -1, -1],
+            [1_000_000, 3, -1],
+            [17, 999_999, 42],
+        ] {
+            assert_eq!(unpack(pack(c)), c, "{c:?}");
+        }
+    }
 }

@@ -134,7 +134,7 @@ pub fn svd3<T: Real>(a: &Mat3<T>) -> Svd3<T> {
 /// ([`svd3`]), so the result is always the same rotation as `svd3(a).rotation()` up
 /// to round-off.
 pub fn polar_rotation<T: Real>(a: &Mat3<T>) -> Mat3<T> {
-    let scale = a.abs().max();
+    let scale = max_abs(a);
     let det_a = a.determinant();
     let well_conditioned = scale > T::zero() && det_a > T::lit(1e-3) * scale * scale * scale;
     if !well_conditioned {
@@ -150,7 +150,7 @@ pub fn polar_rotation<T: Real>(a: &Mat3<T>) -> Mat3<T> {
             break;
         }
         let next = (x + c / det) * T::lit(0.5);
-        let delta = (next - x).abs().max();
+        let delta = max_abs(&(next - x));
         x = next;
         // Quadratic convergence: the error of `next` is of order δ², so δ ≤ √tol
         // means `next` is converged to round-off.
@@ -159,6 +159,20 @@ pub fn polar_rotation<T: Real>(a: &Mat3<T>) -> Mat3<T> {
         }
     }
     svd3(a).rotation()
+}
+
+/// Largest absolute entry (NaN-blind, as a plain comparison loop: nalgebra's generic
+/// `abs().max()` costs several times more in the polar iteration's inner loop).
+#[inline(always)]
+fn max_abs<T: Real>(a: &Mat3<T>) -> T {
+    let mut m = T::zero();
+    for &x in a.iter() {
+        let x = x.abs();
+        if x > m {
+            m = x;
+        }
+    }
+    m
 }
 
 /// Cofactor matrix cof X = det(X) X⁻ᵀ (defined for singular X too).
