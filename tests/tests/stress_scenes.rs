@@ -195,14 +195,15 @@ fn random_scenes_stay_finite_and_bounded_at_auto_dt() {
     random_scenes(count);
 }
 
-/// Known problem found by this test (`docs/stability.md`): scene 65 of this seed (two
-/// spinning, colliding balls of the `linear` law, E = 2.1e3 Pa, ν = 0.44, quadratic
-/// APIC) blows up at dt = "auto" with the default CFL number 0.5 (total energy
-/// 1.8 J → 96 J by t = 0.36 s) and stays bounded at CFL 0.1. The MPM step limit uses
-/// the wave speed at rest, c = sqrt(M / ρ); in a stretched particle the spatial wave
-/// speed is about σ_max(F) · c, which the limit does not follow.
+/// Found by this test (`docs/stability.md`): scene 65 of this seed (two spinning,
+/// colliding balls of the `linear` law, E = 2.1e3 Pa, ν = 0.44, quadratic APIC) blew up
+/// at dt = "auto" with the default CFL number 0.5 (total energy 1.8 J → 8.6 J by
+/// t = 0.355 s) because the step limit used the wave speed at rest. The small-strain
+/// law's zero-energy set F = I + W makes a spinning body inflate, and its wave speed
+/// grows as σ_max(F) · c₀; the limit now follows the current deformation
+/// (`crates/mpm/src/cfl.rs`). The scene then stays bounded (checked to t = 2.7 s with
+/// `STRESS_ONLY=65 STRESS_STEPS=2400 STRESS_SCENES=80`).
 #[test]
-#[ignore = "known: the CFL limit uses the rest wave speed; scene 65 (linear law, spinning) blows up at cfl 0.5"]
 fn random_scenes_80() {
     random_scenes(80);
 }
@@ -211,9 +212,20 @@ fn random_scenes(count: usize) {
     let mut rng = Rng::new(0xD1CE);
     let mut bad = Vec::new();
     let mut classified = Vec::new();
+    // Diagnostics: `STRESS_ONLY=i` runs scene i alone, `STRESS_STEPS=n` runs n steps.
+    let only: Option<usize> = std::env::var("STRESS_ONLY")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let steps: usize = std::env::var("STRESS_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(150);
     for i in 0..count {
         let mut scene = random_scene(&mut rng);
-        match run_auto(&mut scene, 150) {
+        if only.is_some_and(|o| o != i) {
+            continue;
+        }
+        match run_auto(&mut scene, steps) {
             None => {}
             // A law that is not invertible may legitimately be driven through J = 0 by
             // an impact at half the wave speed: the solver stops with a clear, classified
@@ -223,6 +235,16 @@ fn random_scenes(count: usize) {
                 classified.push(format!("scene {i} ({}): {f}", scene.what));
             }
             Some(f) => bad.push(format!("scene {i} ({}): {f}", scene.what)),
+        }
+        if only.is_some() {
+            let s = &scene.solver;
+            eprintln!(
+                "scene {i}: t = {:.4e} s after {} steps, c_wave {:.3} m/s (rest {:.3})",
+                s.time(),
+                s.steps(),
+                s.current_wave_speed(),
+                s.wave_speed()
+            );
         }
         let _ = scene.plastic;
     }

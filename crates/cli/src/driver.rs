@@ -5,7 +5,8 @@
 //! while t < end_time and not interrupted:
 //!     dt = fixed dt, or min(solver.stable_dt(), end_time − t)   (stable_dt includes cfl)
 //!     solver.step(dt)?            — on StepError: stop, keep the frames written,
-//!                                   write the pre-step state if it is finite
+//!                                   write the state only if the solver refused the
+//!                                   step (time unchanged: the last good state)
 //!     every series_every steps: diagnostics, collider wrenches, probes → series.csv
 //!     each frame_every of simulated time: frame_NNNNN.vtu, frames.pvd
 //! write the final frame (if not just written) and summary.json
@@ -26,6 +27,10 @@ pub struct Outcome {
     pub summary: Summary,
     /// The step error, if one stopped the run.
     pub error: Option<StepError>,
+    /// The number of the step that failed (counted from t = 0).
+    pub failed_step: u64,
+    /// Time (s) of the last frame written.
+    pub last_frame_time: f64,
 }
 
 fn reason(e: &StepError) -> StopReason {
@@ -126,6 +131,8 @@ pub fn run(
     let frame_every = scene.output.frame_every;
     let series_every = scene.output.series_every as u64;
     let particles = solver.particle_count();
+    // `Scene::extra_series_columns` has torque columns for MPM scenes.
+    let torques = sim.solver == deform_core::scene::SolverKind::Mpm;
 
     let mut frame = FrameData::default();
     let mut wrenches: Vec<Wrench> = Vec::new();
@@ -134,7 +141,13 @@ pub fn run(
 
     let start = Instant::now();
     let mut step_seconds = 0.0;
+    // Steps of this run; rows are numbered from the solver's own count so a resumed
+    // run writes the same rows as one that never stopped.
     let mut steps: u64 = 0;
+    let step0 = solver.step_count().unwrap_or(match sim.dt {
+        TimeStep::Fixed(dt) if !sim.realtime => (solver.time() / dt).round() as u64,
+        _ => 0,
+    });
     // Fixed dt: exactly n = round(end_time / dt) steps of dt (no shortened last step,
     // so the discrete answers of `shared/BENCH.md` hold).
     // (A resumed run counts the steps already taken; real-time mode picks dt itself.)
@@ -152,10 +165,18 @@ pub fn run(
 
     solver.frame(&mut frame);
     out.write_frame(solver.time(), &frame)?;
+    // The next frame is due at the first multiple of frame_every after the start time
+    // (1 from t = 0; a resumed run writes its frames at the times the uninterrupted
+    // run wrote them).
     let mut frames_due: u64 = 1;
+    while solver.time() >= frames_due as f64 * frame_every * (1.0 - 1e-9) {
+        frames_due += 1;
+    }
     let mut last_frame_step = 0;
     let mut stop = StopReason::Completed;
     let mut error = None;
+    // Simulated time of the last good state (before a failed step).
+    let mut good_time = solver.time();
 
     loop {
         let t = solver.time();
@@ -181,10 +202,14 @@ pub fn run(
         step_seconds += ts.elapsed().as_secs_f64();
         if let Err(e) = result {
             stop = reason(&e);
-            progress.println(&format!("step {} at t = {t:.6} s failed: {e}", steps + 1));
+            progress.println(&format!(
+                "step {} at t = {t:.6} s failed: {e}",
+                step0 + steps + 1
+            ));
             error = Some(e);
             break;
         }
+        good_time = solver.time();
         steps += 1;
         let t = solver.time();
         if let (Some(due), Some(every)) = (next_checkpoint, info.checkpoint_every) {
@@ -201,7 +226,7 @@ pub fn run(
             let d = solver.diagnostics();
             solver.collider_wrenches(&mut wrenches);
             solver.probe_readings(&mut probes);
-            row.step = steps;
+            row.step = step0 + steps;
             row.time = t;
             row.dt = dt;
             row.kinetic_energy = d.kinetic_energy;
@@ -216,6 +241,11 @@ pub fn run(
                 row.extra.extend_from_slice(&p.position);
                 row.extra.extend_from_slice(&p.velocity);
                 row.extra.extend_from_slice(&p.force);
+            }
+            if torques {
+                for w in &wrenches {
+                    row.extra.extend_from_slice(&w.torque);
+                }
             }
             out.push_row(&row);
         }
@@ -232,8 +262,11 @@ pub fn run(
     }
 
     // The final state: after the end time or an interruption, always; after a failed
-    // step, only if the solver kept a finite pre-step state (the last good one).
-    if last_frame_step != steps {
+    // step, only if the solver refused the step and kept the pre-step state (its time
+    // did not move and it is finite: the last good state). A step that failed half
+    // way leaves a state that is not written; the frames so far are the good ones.
+    let kept = solver.time() == good_time;
+    if last_frame_step != steps && (error.is_none() || kept) {
         solver.frame(&mut frame);
         if error.is_none() || finite(&frame) {
             out.write_frame(solver.time(), &frame)?;
@@ -242,7 +275,7 @@ pub fn run(
     progress.finish();
 
     let wall_seconds = start.elapsed().as_secs_f64();
-    let simulated_time = solver.time();
+    let simulated_time = good_time;
     let mut versions = std::collections::BTreeMap::new();
     // Every crate of the workspace shares one version.
     versions.insert("deform".into(), env!("CARGO_PKG_VERSION").into());
@@ -285,9 +318,20 @@ pub fn run(
             } else {
                 String::new()
             },
-            |e| e.to_string(),
+            |e| {
+                format!(
+                    "step {} from t = {good_time:.6} s failed: {e}; the last good frame is at t = {:.6} s",
+                    step0 + steps + 1,
+                    out.last_frame_time().unwrap_or(0.0)
+                )
+            },
         ),
     };
     out.finish(&summary)?;
-    Ok(Outcome { summary, error })
+    Ok(Outcome {
+        summary,
+        error,
+        failed_step: step0 + steps + 1,
+        last_frame_time: out.last_frame_time().unwrap_or(0.0),
+    })
 }

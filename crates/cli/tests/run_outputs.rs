@@ -72,6 +72,10 @@ region = { shape = "box", min = [0.4, 0.59, 0.4], max = [0.6, 0.6, 0.6] }
     for s in ["x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz"] {
         expected.push(format!("top_{s}"));
     }
+    // MPM: the collider torques (about its reference point) come last.
+    for s in ["tx", "ty", "tz"] {
+        expected.push(format!("shelf_{s}"));
+    }
     assert_eq!(header, expected);
     assert_eq!(rows.len(), 500);
 
@@ -98,8 +102,9 @@ region = { shape = "box", min = [0.4, 0.59, 0.4], max = [0.6, 0.6, 0.6] }
         assert!(r[5].abs() < 1e-10 && r[7].abs() < 1e-10);
         // Kinetic energy ½ m v² of the uniform motion.
         assert!((r[3] - 0.5 * mass * vy * vy).abs() < 1e-9 * r[3]);
-        // The shelf is never touched.
+        // The shelf is never touched: no force, no torque.
         assert_eq!(&r[11..14], &[0.0, 0.0, 0.0]);
+        assert_eq!(&r[23..26], &[0.0, 0.0, 0.0]);
         // The top probe (one layer of 26 × 26 particles) falls with the cube: its
         // velocity is the cube's and the force on it is its weight.
         assert!(

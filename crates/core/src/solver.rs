@@ -146,6 +146,11 @@ pub trait Solver: Send {
     fn probe_readings(&self, out: &mut Vec<ProbeReading>);
     /// Fills `frame` with the current particle fields.
     fn frame(&self, frame: &mut FrameData);
+    /// Steps taken since t = 0, including those before a restored checkpoint, if the
+    /// solver counts them (a driver numbers its series rows with it).
+    fn step_count(&self) -> Option<u64> {
+        None
+    }
     /// Appends the complete state (for a bit-identical continuation) to `out`; returns
     /// false, writing nothing, if this solver cannot checkpoint.
     fn save_state(&self, out: &mut Vec<u8>) -> bool {

@@ -594,6 +594,7 @@ impl<T: Real> MpmSolver<T> {
             pr.momentum_before = mb;
             pr.force = force;
         }
+        self.update_wave_speed();
         Ok(())
     }
 }

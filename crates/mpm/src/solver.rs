@@ -8,7 +8,7 @@ use deform_core::solver::{Diagnostics, FrameData, ProbeReading, Solver, StepErro
 use deform_core::{Mat3, PlasticState, Real, Vec3};
 use rayon::prelude::*;
 
-use crate::cfl::stable_dt;
+use crate::cfl::{current_wave_speed, stable_dt, Extremes};
 use crate::error::MpmError;
 use crate::g2p::{g2p, G2pSetup};
 use crate::grid::{Grid, LOCAL_NODES};
@@ -49,6 +49,11 @@ pub struct MpmSolver<T: Real> {
     pub(crate) steps: u64,
     pub(crate) vmax: f64,
     pub(crate) c_wave: f64,
+    /// Rest wave speed c₀ = sqrt(M / ρ) per material (0 where unused), m/s.
+    pub(crate) c_rest: Vec<f64>,
+    /// Fastest wave speed in the current deformation (`cfl.rs`), ≥ `c_wave`, m/s.
+    pub(crate) c_now: f64,
+    pub(crate) cfl_scratch: Vec<Extremes>,
     pub(crate) flowed: usize,
     pool: Option<Arc<rayon::ThreadPool>>,
     timings: PhaseTimes,
@@ -258,12 +263,20 @@ impl<T: Real> MpmSolver<T> {
         for &m in &parts.material {
             used[m as usize] = true;
         }
-        let c_wave = materials
+        let c_rest: Vec<f64> = materials
             .iter()
             .zip(&used)
-            .filter(|(_, u)| **u)
-            .map(|(m, _)| (m.law.p_wave_modulus().to_f64() / m.density).sqrt())
-            .fold(0.0, f64::max);
+            .map(|(m, u)| {
+                if *u {
+                    (m.law.p_wave_modulus().to_f64() / m.density).sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let c_wave = c_rest.iter().cloned().fold(0.0, f64::max);
+        let mut cfl_scratch = Vec::new();
+        let c_now = current_wave_speed(&parts, &materials, &c_rest, &mut cfl_scratch);
         let mut probe_states = Vec::with_capacity(probes.len());
         for p in probes {
             if !(0..3).all(|d| p.min[d].is_finite() && p.max[d].is_finite() && p.min[d] <= p.max[d])
@@ -325,6 +338,9 @@ impl<T: Real> MpmSolver<T> {
             steps: 0,
             vmax,
             c_wave,
+            c_rest,
+            c_now,
+            cfl_scratch,
             flowed: 0,
             pool,
             timings: PhaseTimes::default(),
@@ -398,9 +414,26 @@ impl<T: Real> MpmSolver<T> {
         self.timings = PhaseTimes::default();
     }
 
-    /// The largest P-wave speed of the materials in use, m/s.
+    /// The largest P-wave speed of the materials in use, at rest, m/s.
     pub fn wave_speed(&self) -> f64 {
         self.c_wave
+    }
+
+    /// The fastest wave speed of the particles in their current deformation (≥ the
+    /// rest [`wave_speed`](Self::wave_speed)), m/s: the c_wave of the CFL limit
+    /// (`cfl.rs` has the estimate).
+    pub fn current_wave_speed(&self) -> f64 {
+        self.c_now
+    }
+
+    /// Re-evaluates [`current_wave_speed`](Self::current_wave_speed) from the particles.
+    pub(crate) fn update_wave_speed(&mut self) {
+        self.c_now = current_wave_speed(
+            &self.parts,
+            &self.materials,
+            &self.c_rest,
+            &mut self.cfl_scratch,
+        );
     }
 
     fn run<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
@@ -522,6 +555,7 @@ impl<T: Real> MpmSolver<T> {
         self.time = t_end;
         self.steps += 1;
         self.vmax = res.vmax.to_f64();
+        self.update_wave_speed();
         for pr in &mut self.probes {
             let after = probe_momentum(&self.parts, &pr.ids);
             pr.force = std::array::from_fn(|d| (after[d] - pr.momentum_before[d]) / dt);
@@ -769,12 +803,16 @@ impl<T: Real> Solver for MpmSolver<T> {
         self.time
     }
 
+    fn step_count(&self) -> Option<u64> {
+        Some(self.steps)
+    }
+
     fn stable_dt(&self) -> f64 {
-        stable_dt(self.params.cfl, self.params.dx, self.c_wave, self.vmax)
+        stable_dt(self.params.cfl, self.params.dx, self.c_now, self.vmax)
     }
 
     fn step(&mut self, dt: f64) -> Result<(), StepError> {
-        let limit = stable_dt(1.0, self.params.dx, self.c_wave, self.vmax);
+        let limit = stable_dt(1.0, self.params.dx, self.c_now, self.vmax);
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::Unstable {
                 dt,

@@ -31,8 +31,8 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
-    /// Write a checkpoint (`checkpoint_<step>.bin` in the output directory) every this
-    /// many simulated seconds.
+    /// Write a checkpoint (`checkpoint_<t>s.bin` in the output directory, t the
+    /// simulated time with 6 decimals) every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub checkpoint_every: Option<f64>,
     /// Restore this checkpoint (written by a run of the same scene) and continue from it,
@@ -137,10 +137,11 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     ));
     if let Some(e) = outcome.error {
         return Err(CliError::run(format!(
-            "run stopped at step {} (t = {:.6} s): {e}; the frames written so far are kept in {}",
-            s.steps + 1,
+            "run stopped at step {} (from t = {:.6} s): {e}; the frames written so far are kept in {} (the last good one at t = {:.6} s)",
+            outcome.failed_step,
             s.simulated_time,
-            dir.display()
+            dir.display(),
+            outcome.last_frame_time
         )));
     }
     if s.stop_reason == StopReason::Interrupted {

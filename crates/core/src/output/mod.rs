@@ -99,6 +99,11 @@ impl RunOutput {
         self.pvd.len()
     }
 
+    /// Simulated time (s) of the last frame written, if any.
+    pub fn last_frame_time(&self) -> Option<f64> {
+        self.pvd.last_time()
+    }
+
     /// Writes frame `frame_NNNNN.vtu` at simulated `time` (s), then the updated
     /// `frames.pvd`, and flushes the series rows so far.
     pub fn write_frame(&mut self, time: f64, frame: &FrameData) -> Result<(), OutputError> {

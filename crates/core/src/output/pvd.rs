@@ -12,6 +12,11 @@ pub struct PvdIndex {
 }
 
 impl PvdIndex {
+    /// Time (s) of the last frame added.
+    pub fn last_time(&self) -> Option<f64> {
+        self.entries.last().map(|e| e.0)
+    }
+
     /// Adds a frame.
     pub fn push(&mut self, time: f64, file: String) {
         self.entries.push((time, file));

@@ -514,7 +514,10 @@ impl Scene {
     }
 
     /// Names of the series columns after the fixed ones: `<collider>_fx,_fy,_fz` per
-    /// collider then `<probe>_x,…,_fz` per probe.
+    /// collider, then `<probe>_x,…,_fz` per probe, then (MPM only, where the solver
+    /// computes them) each collider's torque about its reference point
+    /// `<collider>_tx,_ty,_tz`. The torque columns come last so that every earlier
+    /// column keeps its name and its position.
     pub fn extra_series_columns(&self) -> Vec<String> {
         let mut cols = Vec::new();
         for c in &self.colliders {
@@ -525,6 +528,13 @@ impl Scene {
         for p in &self.probes {
             for s in ["x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz"] {
                 cols.push(format!("{}_{s}", p.name));
+            }
+        }
+        if self.simulation.solver == SolverKind::Mpm {
+            for c in &self.colliders {
+                for s in ["tx", "ty", "tz"] {
+                    cols.push(format!("{}_{s}", c.name));
+                }
             }
         }
         cols

@@ -159,6 +159,13 @@ fn good_scene_parses_with_defaults() {
         s.extra_series_columns()[..4],
         ["plate_fx", "plate_fy", "plate_fz", "top_x"].map(String::from)
     );
+    // MPM: the torque columns of the colliders come after the probes'.
+    let cols = s.extra_series_columns();
+    assert_eq!(cols.len(), 3 + 9 + 3);
+    assert_eq!(
+        cols[12..],
+        ["plate_tx", "plate_ty", "plate_tz"].map(String::from)
+    );
     assert_eq!(s.hash.len(), 64);
     assert_eq!(
         s.resolve_materials::<f64>(&toy_registry()).unwrap().len(),
