@@ -15,6 +15,13 @@
 //! stays as it is). The criterion uses the Hencky stress whatever the elastic law; it
 //! coincides with that law's stress at small elastic strain (and exactly for a Hencky
 //! law). Reported yield function: ‖s‖ / (√(2/3) (σ_y + H α)) − 1.
+//!
+//! Most particles of a scene are inside the yield surface most of the time, so the
+//! return first tries a test that needs no SVD ([`certainly_elastic`]): with
+//! b̄ = J^(−2/3) Fe Feᵀ (eigenvalues μᵢ, Π μᵢ = 1) the deviatoric Hencky strain is
+//! dev e = ½ ln μᵢ, and |ln μ| ≤ |μ − 1| / min(1, μ) with |μᵢ − 1| ≤ δ = ‖b̄ − I‖_F give
+//! ‖dev e‖ ≤ ½ δ / (1 − δ). When that bound is below the yield radius the particle is
+//! elastic for sure and is left alone; otherwise the exact SVD path decides.
 
 use deform_core::material::{MaterialError, ParamSpec, Params, PlasticState};
 use deform_core::math::{Mat3, Real};
@@ -55,6 +62,29 @@ impl<T: Real> VonMises<T> {
     }
 }
 
+/// True when ‖dev ln σ(Fe)‖ is certainly ≤ `limit` (see the module docs), decided from
+/// b = Fe Feᵀ without an SVD; false when it may not be (then the exact path decides).
+/// The bound is rigorous; a relative margin of √ε absorbs its own round-off.
+#[inline]
+pub fn certainly_elastic<T: Real>(fe: &Mat3<T>, limit: T) -> bool {
+    let b = fe * fe.transpose();
+    let j2 = b.determinant();
+    if !(j2 > T::zero() && j2.is_finite()) {
+        return false;
+    }
+    let bbar = b / j2.cbrt();
+    let mut d2 = T::zero();
+    for r in 0..3 {
+        for c in 0..3 {
+            let x = bbar[(r, c)] - if r == c { T::one() } else { T::zero() };
+            d2 += x * x;
+        }
+    }
+    let delta = d2.sqrt();
+    let half = T::lit(0.5);
+    delta < half && half * delta / (T::one() - delta) <= limit * (T::one() - T::eps().sqrt())
+}
+
 impl<T: Real> PlasticModel<T> for VonMises<T> {
     fn project<E: Material<T>>(
         &self,
@@ -62,10 +92,13 @@ impl<T: Real> PlasticModel<T> for VonMises<T> {
         fe: &Mat3<T>,
         state: &PlasticState<T>,
     ) -> Option<(Mat3<T>, PlasticState<T>)> {
+        let two_mu = T::lit(2.0) * self.mu;
+        if certainly_elastic(fe, self.radius(state.plastic_strain) / two_mu) {
+            return None;
+        }
         let (d, e) = principal_log(fe)?;
         let dev = deviator(&e);
         let norm = dev.norm();
-        let two_mu = T::lit(2.0) * self.mu;
         let f = two_mu * norm - self.radius(state.plastic_strain);
         if !(f > T::zero()) {
             return None;
@@ -102,5 +135,61 @@ pub fn info() -> PlasticInfo {
         summary: "von Mises (J2) plasticity on Hencky strain, exact radial return, linear isotropic hardening; isochoric",
         source: "Simo 1992, Comput. Methods Appl. Mech. Eng. 99, Box 1; Gao et al. 2017 §6.2",
         params: vec![YIELD_STRESS, HARDENING] as Vec<ParamSpec>,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use deform_core::math::svd3;
+
+    /// The SVD-free test never calls a particle elastic that the exact criterion
+    /// (‖dev ln σ‖ ≤ limit) calls plastic, and it does accept most clearly elastic ones.
+    fn bound_is_safe<T: Real>() {
+        let mut seed = 5u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut accepted, mut elastic) = (0, 0);
+        for k in 0..20_000 {
+            let amp = [1e-4, 1e-3, 1e-2, 0.05, 0.2, 0.6][k % 6];
+            let rot = nalgebra::Rotation3::new(nalgebra::Vector3::new(rnd(), rnd(), rnd()) * 6.0);
+            let f = rot.matrix()
+                * (Mat3::identity() * (1.0 + rnd()) + Mat3::from_fn(|_, _| rnd() * amp));
+            let f: Mat3<T> = f.map(T::lit);
+            let limit = T::lit([1e-4, 1e-3, 0.01, 0.04, 0.1][k % 5]);
+            let sigma = svd3(&f).sigma;
+            if !(sigma[2] > T::zero()) {
+                continue;
+            }
+            let e = sigma.map(|s| s.ln());
+            let exact = super::super::deviator(&e).norm();
+            let fast = certainly_elastic(&f, limit);
+            if exact <= limit * T::lit(0.5) {
+                elastic += 1;
+                accepted += fast as usize;
+            }
+            assert!(
+                !fast || exact <= limit,
+                "called elastic: ‖dev e‖ = {exact} > limit {limit} for F = {f}"
+            );
+        }
+        assert!(
+            accepted * 10 >= elastic * 9,
+            "the test should accept most particles well inside: {accepted} of {elastic}"
+        );
+    }
+
+    #[test]
+    fn svd_free_elastic_test_is_safe_f64() {
+        bound_is_safe::<f64>();
+    }
+
+    #[test]
+    fn svd_free_elastic_test_is_safe_f32() {
+        bound_is_safe::<f32>();
     }
 }

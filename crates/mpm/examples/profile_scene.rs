@@ -1,0 +1,67 @@
+//! Runs an MPM scene file without output and prints where the step time goes.
+//!
+//! `cargo run --release -p deform-mpm --example profile_scene -- SCENE.toml [steps] [threads]`
+//!
+//! It steps at the scene's dt (or `cfl × stable dt` for `dt = "auto"`) for `steps`
+//! steps (default 200) and prints ns per particle-step per phase: binning, P2G (with
+//! the stress), grid update (walls and colliders), G2P, plastic return.
+
+use std::path::Path;
+
+use deform_core::scene::{Scene, TimeStep};
+use deform_core::solver::Solver;
+use deform_mpm::scene::build_typed;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let Some(path) = args.first() else {
+        eprintln!("usage: profile_scene SCENE.toml [steps] [threads]");
+        std::process::exit(2);
+    };
+    let steps: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(200);
+    let threads: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(2);
+    let mut scene = match Scene::load(Path::new(path)) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
+    scene.simulation.threads = Some(threads);
+    let registry = deform_materials::registry();
+    let mut s = match build_typed::<f64>(&scene, &registry) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
+    let cfl = scene.simulation.cfl;
+    let fixed = match scene.simulation.dt {
+        TimeStep::Fixed(dt) => Some(dt),
+        TimeStep::Auto => None,
+    };
+    let clock = std::time::Instant::now();
+    for k in 0..steps {
+        let dt = fixed.unwrap_or_else(|| cfl * s.stable_dt());
+        if let Err(e) = s.step(dt) {
+            eprintln!("step {k}: {e}");
+            break;
+        }
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let t = s.phase_times();
+    let per = |x: f64| x * 1e9 / (t.steps.max(1) as f64 * s.particle_count() as f64);
+    println!(
+        "{path}: {} particles, {} steps, {threads} threads, {:.1} ns per particle-step (bin {:.1}, p2g {:.1}, grid {:.1}, g2p {:.1}, plastic {:.1}); simulated {:.4} s in {wall:.2} s",
+        s.particle_count(),
+        t.steps,
+        per(wall),
+        per(t.bin),
+        per(t.p2g),
+        per(t.grid_update),
+        per(t.g2p),
+        per(t.plastic),
+        s.time(),
+    );
+}
