@@ -29,35 +29,27 @@ pub trait Lane4<T>:
     fn to_array(self) -> [T; 4];
 }
 
-impl Lane4<f64> for wide::f64x4 {
-    #[inline(always)]
-    fn splat(x: f64) -> Self {
-        wide::f64x4::splat(x)
-    }
-    #[inline(always)]
-    fn from_array(a: [f64; 4]) -> Self {
-        wide::f64x4::new(a)
-    }
-    #[inline(always)]
-    fn to_array(self) -> [f64; 4] {
-        wide::f64x4::to_array(self)
-    }
+macro_rules! lane4 {
+    ($t:ty, $v:ty) => {
+        impl Lane4<$t> for $v {
+            #[inline(always)]
+            fn splat(x: $t) -> Self {
+                <$v>::splat(x)
+            }
+            #[inline(always)]
+            fn from_array(a: [$t; 4]) -> Self {
+                <$v>::new(a)
+            }
+            #[inline(always)]
+            fn to_array(self) -> [$t; 4] {
+                <$v>::to_array(self)
+            }
+        }
+    };
 }
 
-impl Lane4<f32> for wide::f32x4 {
-    #[inline(always)]
-    fn splat(x: f32) -> Self {
-        wide::f32x4::splat(x)
-    }
-    #[inline(always)]
-    fn from_array(a: [f32; 4]) -> Self {
-        wide::f32x4::new(a)
-    }
-    #[inline(always)]
-    fn to_array(self) -> [f32; 4] {
-        wide::f32x4::to_array(self)
-    }
-}
+lane4!(f64, wide::f64x4);
+lane4!(f32, wide::f32x4);
 
 #[cfg(test)]
 mod tests {

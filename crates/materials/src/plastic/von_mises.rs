@@ -146,13 +146,8 @@ mod tests {
     /// The SVD-free test never calls a particle elastic that the exact criterion
     /// (‖dev ln σ‖ ≤ limit) calls plastic, and it does accept most clearly elastic ones.
     fn bound_is_safe<T: Real>() {
-        let mut seed = 5u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = deform_core::material::conformance::Rng::new(5);
+        let mut rnd = || rng.uniform(-0.5, 0.5);
         let (mut accepted, mut elastic) = (0, 0);
         for k in 0..20_000 {
             let amp = [1e-4, 1e-3, 1e-2, 0.05, 0.2, 0.6][k % 6];
