@@ -37,8 +37,8 @@ fn main() {
     }
     match res {
         Ok(r) => println!(
-            "{variant:?} {precision:?} threads={threads} particles={} steps={} seconds={:.3} ns_per_particle_step={:.1} (bin {:.1}, p2g {:.1}, grid {:.1}, g2p {:.1}, plastic {:.1})",
-            r.particles, r.steps, r.seconds, r.ns_per_particle_step, r.phases_ns[0], r.phases_ns[1], r.phases_ns[2], r.phases_ns[3], r.phases_ns[4]
+            "{variant:?} {precision:?} threads={threads} particles={} steps={} seconds={:.3} ns_per_particle_step={:.1} (bin {:.1}, p2g {:.1}, grid {:.1}, g2p {:.1}, plastic {:.1}, cfl {:.1})",
+            r.particles, r.steps, r.seconds, r.ns_per_particle_step, r.phases_ns[0], r.phases_ns[1], r.phases_ns[2], r.phases_ns[3], r.phases_ns[4], r.phases_ns[5]
         ),
         Err(e) => {
             eprintln!("bench failed: {e}");

@@ -4,7 +4,7 @@
 //!
 //! It steps at the scene's dt (or `cfl × stable dt` for `dt = "auto"`) for `steps`
 //! steps (default 200) and prints ns per particle-step per phase: binning, P2G (with
-//! the stress), grid update (walls and colliders), G2P, plastic return.
+//! the stress), grid update (walls and colliders), G2P, plastic return, CFL wave-speed estimate.
 
 use std::path::Path;
 
@@ -53,7 +53,7 @@ fn main() {
     let t = s.phase_times();
     let per = |x: f64| x * 1e9 / (t.steps.max(1) as f64 * s.particle_count() as f64);
     println!(
-        "{path}: {} particles, {} steps, {threads} threads, {:.1} ns per particle-step (bin {:.1}, p2g {:.1}, grid {:.1}, g2p {:.1}, plastic {:.1}); simulated {:.4} s in {wall:.2} s",
+        "{path}: {} particles, {} steps, {threads} threads, {:.1} ns per particle-step (bin {:.1}, p2g {:.1}, grid {:.1}, g2p {:.1}, plastic {:.1}, cfl {:.1}); simulated {:.4} s in {wall:.2} s",
         s.particle_count(),
         t.steps,
         per(wall),
@@ -62,6 +62,7 @@ fn main() {
         per(t.grid_update),
         per(t.g2p),
         per(t.plastic),
+        per(t.cfl),
         s.time(),
     );
 }

@@ -87,8 +87,8 @@ pub struct BenchResult {
     pub seconds: f64,
     /// seconds / (steps × particles), ns.
     pub ns_per_particle_step: f64,
-    /// ns per particle-step by phase: bin, p2g, grid update, g2p, plastic.
-    pub phases_ns: [f64; 5],
+    /// ns per particle-step by phase: bin, p2g, grid update, g2p, plastic, CFL estimate.
+    pub phases_ns: [f64; 6],
 }
 
 fn run<T: Real>(
@@ -117,6 +117,7 @@ fn run<T: Real>(
             per(pt.grid_update),
             per(pt.g2p),
             per(pt.plastic),
+            per(pt.cfl),
         ],
         particles,
         steps,

@@ -75,6 +75,8 @@ pub struct PhaseTimes {
     pub g2p: f64,
     /// Plastic return.
     pub plastic: f64,
+    /// The wave-speed estimate of the CFL limit (`cfl.rs`).
+    pub cfl: f64,
     /// Steps timed.
     pub steps: u64,
 }
@@ -556,6 +558,7 @@ impl<T: Real> MpmSolver<T> {
         self.steps += 1;
         self.vmax = res.vmax.to_f64();
         self.update_wave_speed();
+        self.timings.cfl += lap();
         for pr in &mut self.probes {
             let after = probe_momentum(&self.parts, &pr.ids);
             pr.force = std::array::from_fn(|d| (after[d] - pr.momentum_before[d]) / dt);
