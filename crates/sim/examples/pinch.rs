@@ -77,9 +77,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             sim.steps(),
             d.center_of_mass[1]
         );
+        let rtf = sim.realtime_factor().unwrap_or(0.0);
+        println!("real-time factor {rtf:.4} (simulated s per wall s, stepping only)");
+        // Where the step time goes, and the bound the stable dt puts on the factor.
+        let ph = sim.solver().phase_times();
+        let n = sim.particles().len() as f64;
+        let steps = ph.steps.max(1) as f64;
+        let wall = sim.time() / rtf.max(f64::MIN_POSITIVE);
+        let ns = |s: f64| s * 1e9 / (steps * n);
+        let phases = ph.bin + ph.p2g + ph.grid_update + ph.g2p + ph.plastic + ph.cfl;
         println!(
-            "real-time factor {:.4} (simulated s per wall s, stepping only)",
-            sim.realtime_factor().unwrap_or(0.0)
+            "ns per particle-step: total {:.0} = bin {:.0} + p2g {:.0} + grid/colliders {:.0} + g2p/push-out {:.0} + plastic {:.0} + CFL estimate {:.0} + other (probes, tool states) {:.0}",
+            ns(wall),
+            ns(ph.bin),
+            ns(ph.p2g),
+            ns(ph.grid_update),
+            ns(ph.g2p),
+            ns(ph.plastic),
+            ns(ph.cfl),
+            ns(wall - phases)
+        );
+        let mean_dt = sim.time() / steps;
+        println!(
+            "mean dt {mean_dt:.3e} s; bound on the factor at this dt: dt / (N t_step) = {:.4} at the measured t_step, {:.4} at 250 ns",
+            mean_dt / (n * ns(wall) * 1e-9),
+            mean_dt / (n * 250e-9)
         );
         Ok(())
     })
