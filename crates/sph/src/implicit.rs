@@ -88,6 +88,14 @@ pub struct NewtonParams {
     pub line_search: bool,
     /// Largest system (scalar unknowns) `Auto` factorises (default 60 000).
     pub cholesky_max_dofs: usize,
+    /// Reuse the last Cholesky factor across Newton iterations and steps (modified
+    /// Newton, in the spirit of Kugelstadt et al. 2021's prefactorised solver): the
+    /// Hessian is re-assembled and re-factorised only when an iteration reduces ‖∇Φ‖ by
+    /// less than half, the step size changed, or at a step's first iteration when the
+    /// factor is older than `refactor_steps` steps. Default false (full Newton).
+    pub reuse_factor: bool,
+    /// Steps a reused factor may age before a step starts with a fresh one (default 10).
+    pub refactor_steps: usize,
 }
 
 impl Default for NewtonParams {
@@ -101,6 +109,8 @@ impl Default for NewtonParams {
             cg_max_iterations: 2000,
             line_search: true,
             cholesky_max_dofs: 60_000,
+            reuse_factor: false,
+            refactor_steps: 10,
         }
     }
 }
@@ -118,6 +128,8 @@ pub struct NewtonStats {
     pub converged: bool,
     /// Whether CG solved at least one system.
     pub used_cg: bool,
+    /// Numeric factorisations (assemblies) in the step (≤ iterations with `reuse_factor`).
+    pub factorisations: usize,
 }
 
 /// The sparse system's structure and buffers, built once.
@@ -150,6 +162,9 @@ pub struct ImplicitState {
     x_tilde: Vec<Vec3<f64>>,
     x_trial: Vec<Vec3<f64>>,
     cg: CgScratch,
+    /// Mass weight the stored factor was built with, and its age in steps (reuse).
+    factor_weight: Option<f64>,
+    factor_age: usize,
 }
 
 #[derive(Default)]
@@ -357,6 +372,8 @@ impl ImplicitState {
             x_tilde: vec![Vec3::zeros(); n],
             x_trial: vec![Vec3::zeros(); n],
             cg: CgScratch::default(),
+            factor_weight: None,
+            factor_age: 0,
         })
     }
 
@@ -509,7 +526,27 @@ impl ImplicitState {
                 }
             }
         }
+        self.factor_weight = None;
         self.cg_solve(params).map(|k| (k, true))
+    }
+
+    /// Solves with the stored factor (no assembly); false when there is none.
+    fn solve_reused(&mut self) -> bool {
+        let n = self.grad.len();
+        let (Some(sym), Some(mem)) = (self.cholesky.as_ref(), self.mem.as_mut()) else {
+            return false;
+        };
+        let par = faer::get_global_parallelism();
+        let llt =
+            faer::sparse::linalg::cholesky::LltRef::<'_, usize, f64>::new(sym, &self.l_values);
+        self.dx.copy_from_slice(&self.grad);
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut self.dx, n, 1),
+            par,
+            MemStack::new(mem),
+        );
+        self.dx.iter().all(|v| v.is_finite())
     }
 
     fn cg_solve(&mut self, params: &NewtonParams) -> Result<usize, String> {
@@ -714,11 +751,24 @@ impl SphSolver {
             newton.max_iterations
         };
         let mut phi = self.potential(st, w, cd, true);
+        let reuse = newton.reuse_factor && st.cholesky.is_some();
+        if reuse {
+            st.factor_age += 1;
+            if st.factor_weight != Some(w + cd) || st.factor_age > newton.refactor_steps {
+                st.factor_weight = None;
+            }
+        }
+        let mut r_prev = f64::INFINITY;
         loop {
             let r = dot(&st.grad, &st.grad).sqrt();
             if stats.iterations == 0 {
                 r0 = r.max(f64::MIN_POSITIVE);
             }
+            if reuse && r > 0.5 * r_prev {
+                // The old factor no longer contracts fast enough: refresh it.
+                st.factor_weight = None;
+            }
+            r_prev = r;
             stats.relative_residual = r / r0;
             if r == 0.0 || (stats.iterations > 0 && r <= newton.tolerance * r0) {
                 stats.converged = true;
@@ -728,49 +778,58 @@ impl SphSolver {
                 stats.converged = integ == Integrator::Linearised;
                 break;
             }
-            // Tangents at the current Fe.
-            let fe = &self.fields.fe;
-            let model = &self.model;
-            st.tangents
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(64)
-                .for_each(|(i, c)| {
-                    let g = model
-                        .groups
-                        .iter()
-                        .find(|g| g.range.contains(&i))
-                        .expect("groups cover all");
-                    *c = project_psd(&g.material.tangent(&fe[i]));
-                });
-            st.assemble(
-                &self.model,
-                self.plastic.as_ref().map(|p| &p.fp_inv[..]),
-                w + cd,
-            );
-            // Penalty diagonal blocks.
-            let k = self.penalty_stiffness();
-            for (f, i, _, _) in self.penalty_terms() {
-                let l = st.dof[i] as usize;
-                let n = f.normalize();
-                let len = st.ring_start[l + 1] - st.ring_start[l];
-                let base = st.symbolic.col_ptr()[3 * l];
-                let p = st.diag_pos[l] as usize;
-                for a in 0..3 {
-                    for a2 in 0..3 {
-                        st.values[base + a * 3 * len + 3 * p + a2] += k * n[a] * n[a2];
+            if reuse && st.factor_weight.is_some() && st.solve_reused() {
+                stats.iterations += 1;
+            } else {
+                stats.factorisations += 1;
+                // Tangents at the current Fe.
+                let fe = &self.fields.fe;
+                let model = &self.model;
+                st.tangents
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(64)
+                    .for_each(|(i, c)| {
+                        let g = model
+                            .groups
+                            .iter()
+                            .find(|g| g.range.contains(&i))
+                            .expect("groups cover all");
+                        *c = project_psd(&g.material.tangent(&fe[i]));
+                    });
+                st.assemble(
+                    &self.model,
+                    self.plastic.as_ref().map(|p| &p.fp_inv[..]),
+                    w + cd,
+                );
+                // Penalty diagonal blocks.
+                let k = self.penalty_stiffness();
+                for (f, i, _, _) in self.penalty_terms() {
+                    let l = st.dof[i] as usize;
+                    let n = f.normalize();
+                    let len = st.ring_start[l + 1] - st.ring_start[l];
+                    let base = st.symbolic.col_ptr()[3 * l];
+                    let p = st.diag_pos[l] as usize;
+                    for a in 0..3 {
+                        for a2 in 0..3 {
+                            st.values[base + a * 3 * len + 3 * p + a2] += k * n[a] * n[a2];
+                        }
                     }
                 }
+                let (k, used_cg) = st.solve(&newton).map_err(|e| {
+                    StepError::NoConvergence(format!(
+                        "linear solve at t = {:.6} s: {e}",
+                        self.time_next
+                    ))
+                })?;
+                stats.cg_iterations += k;
+                stats.used_cg |= used_cg;
+                stats.iterations += 1;
+                if reuse && !used_cg {
+                    st.factor_weight = Some(w + cd);
+                    st.factor_age = 0;
+                }
             }
-            let (k, used_cg) = st.solve(&newton).map_err(|e| {
-                StepError::NoConvergence(format!(
-                    "linear solve at t = {:.6} s: {e}",
-                    self.time_next
-                ))
-            })?;
-            stats.cg_iterations += k;
-            stats.used_cg |= used_cg;
-            stats.iterations += 1;
             // Line search on Φ along dx.
             let slope = -dot(&st.dx, &st.grad);
             st.x_trial.copy_from_slice(&self.x);

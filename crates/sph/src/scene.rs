@@ -150,6 +150,9 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     if let Some(b) = s.line_search {
         p.newton.line_search = b;
     }
+    if let Some(b) = s.reuse_factorisation {
+        p.newton.reuse_factor = b;
+    }
     Ok(p)
 }
 

@@ -114,6 +114,7 @@ pub fn bar4000_trajectory(
     integrator: Integrator,
     dt: Option<f64>,
     t_end: f64,
+    reuse_factor: bool,
 ) -> Result<BarTrajectory, SphError> {
     let l = 5.0;
     let set = ParticleSet::lattice_per_axis(
@@ -122,11 +123,12 @@ pub fn bar4000_trajectory(
         [l / 39.0, 1.0 / 9.0, 1.0 / 9.0],
         Centering::Node,
     )?;
-    let params = SphParams {
+    let mut params = SphParams {
         integrator,
         support: Support::Spacings(2.5),
         ..Default::default()
     };
+    params.newton.reuse_factor = reuse_factor;
     let a = neo_hookean_stretch(100.0, eps0);
     let mut s = SphSolver::new(
         vec![body(set, law("neo-hookean", 100.0, 0.0)?, 100.0, Some(a))],
@@ -171,12 +173,14 @@ pub fn period_from_crossings(t: &[f64], s: &[f64]) -> f64 {
 /// The 4000-particle bar (5 m, E = 100, ρ = 100, ν = 0) released from ε0: returns
 /// (period error, amplitude error, max deviation from the series / (ε0 L), wall s, steps)
 /// over `t_end` seconds (40: two periods), explicit (dt from CFL) or implicit at `dt`.
-/// The period is taken from the crossings of the mean in both directions.
+/// The period is taken from the crossings of the mean in both directions;
+/// `reuse_factor`: modified Newton (implicit).
 pub fn bar4000(
     eps0: f64,
     integrator: Integrator,
     dt: Option<f64>,
     t_end: f64,
+    reuse_factor: bool,
 ) -> Result<(f64, f64, f64, f64, usize), SphError> {
     let (l, c) = (5.0, 1.0);
     let BarTrajectory {
@@ -185,7 +189,7 @@ pub fn bar4000(
         stretch: a,
         wall_s: wall,
         steps,
-    } = bar4000_trajectory(eps0, integrator, dt, t_end)?;
+    } = bar4000_trajectory(eps0, integrator, dt, t_end, reuse_factor)?;
     let amp_ref = (a - 1.0) * l;
     let series = |t: f64| -> f64 {
         (1..400)
@@ -280,46 +284,92 @@ pub fn cantilever_static(l: f64, h: f64, n_across: usize) -> Result<(f64, f64), 
     ))
 }
 
+/// Result of [`cantilever_speed`].
+#[derive(Clone, Debug)]
+pub struct CantileverSpeed {
+    /// ns per particle-step.
+    pub ns_per_particle_step: f64,
+    /// Wall seconds per simulated second.
+    pub wall_per_simulated_s: f64,
+    /// Mean Newton iterations per step (0 explicit).
+    pub newton_per_step: f64,
+    /// Mean numeric factorisations (assemblies) per step.
+    pub factorisations_per_step: f64,
+    /// Mean CG iterations per step.
+    pub cg_per_step: f64,
+    /// Tip deflection (free-end mean y minus its rest value) at the end, m.
+    pub tip: f64,
+    /// Simulated time at the end, s.
+    pub time: f64,
+    /// Linear solver in use: `cholesky (factor nnz …)`, `cg`, or `—` (explicit).
+    pub linear: String,
+}
+
 /// Speed on the cantilever of `shared/BENCH.md` (3.9 × 0.5 × 0.5 m at 0.05 m,
 /// 7800 particles, 10 fixed layers, E = 5e6, ν = 0.33, ρ = 1000, gravity): `steps` steps
-/// of `dt` after 5 warm-up steps. Returns (ns per particle-step, wall s per simulated s,
-/// mean Newton iterations per step, tip deflection at the end, m).
+/// of `dt` after 5 warm-up steps, with `reuse_factor` (implicit: modified Newton).
 pub fn cantilever_speed(
     integrator: Integrator,
     dt: f64,
     steps: usize,
-) -> Result<(f64, f64, f64, f64), SphError> {
+    reuse_factor: bool,
+) -> Result<CantileverSpeed, SphError> {
     let set = ParticleSet::lattice([-0.5, 0.0, 0.0], [3.4, 0.5, 0.5], 0.05, Centering::Cell)?;
-    let params = SphParams {
+    let mut params = SphParams {
         integrator,
         gravity: [0.0, -9.81, 0.0],
         ..Default::default()
     };
+    params.newton.reuse_factor = reuse_factor;
     let mut s = SphSolver::new(
         vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
         params,
         fixed_free(0.0, 3.35),
     )?;
-    let step = |s: &mut SphSolver| s.step(dt).map_err(|e| SphError::Scene(e.to_string()));
+    let mut r = Vec::new();
+    s.probe_readings(&mut r);
+    let y0 = r[0].position[1];
+    let (mut fact, mut cg) = (0usize, 0usize);
+    let mut step = |s: &mut SphSolver, count: bool| -> Result<(), SphError> {
+        s.step(dt).map_err(|e| SphError::Scene(e.to_string()))?;
+        if count {
+            fact += s.stats().newton.factorisations;
+            cg += s.stats().newton.cg_iterations;
+        }
+        Ok(())
+    };
     for _ in 0..5 {
-        step(&mut s)?;
+        step(&mut s, false)?;
     }
     let it0 = s.stats().total_newton_iterations;
     let start = std::time::Instant::now();
     for _ in 0..steps {
-        step(&mut s)?;
+        step(&mut s, true)?;
     }
     let wall = start.elapsed().as_secs_f64();
-    let mut r = Vec::new();
     s.probe_readings(&mut r);
     let n = s.particle_count() as f64;
-    let iters = (s.stats().total_newton_iterations - it0) as f64 / steps as f64;
-    Ok((
-        wall * 1e9 / (steps as f64 * n),
-        wall / (steps as f64 * dt),
-        iters,
-        r[0].position[1] - 0.25,
-    ))
+    let k = steps as f64;
+    let linear = match s.implicit.as_ref() {
+        None => "—".to_string(),
+        Some(st) => match st.factor_nonzeros() {
+            Some(nnz) => format!(
+                "cholesky (factor {nnz} non-zeros, matrix {})",
+                st.nonzeros()
+            ),
+            None => format!("cg (matrix {} non-zeros)", st.nonzeros()),
+        },
+    };
+    Ok(CantileverSpeed {
+        ns_per_particle_step: wall * 1e9 / (k * n),
+        wall_per_simulated_s: wall / (k * dt),
+        newton_per_step: (s.stats().total_newton_iterations - it0) as f64 / k,
+        factorisations_per_step: fact as f64 / k,
+        cg_per_step: cg as f64 / k,
+        tip: r[0].position[1] - y0,
+        time: s.time(),
+        linear,
+    })
 }
 
 /// Outcome of [`plastic_squeeze`].
@@ -558,7 +608,8 @@ pub struct BarWaveRun {
 }
 
 /// Runs [`BarWaveRun`]'s case with `kernel`, `integrator` and `dt` (None: ½ of the CFL
-/// step), for `periods` periods of 20 s.
+/// step), for `periods` periods of 20 s. Implicit runs reuse the Cholesky factor
+/// (modified Newton, [`crate::NewtonParams::reuse_factor`]).
 pub fn bar_wave(
     n: usize,
     kernel: crate::KernelKind,
@@ -570,12 +621,13 @@ pub fn bar_wave(
     let dx = l / (n as f64 - 1.0);
     let b = 4.0 * dx;
     let set = ParticleSet::lattice_per_axis([0.0; 3], [l, b, b], [dx, dx, dx], Centering::Node)?;
-    let params = SphParams {
+    let mut params = SphParams {
         integrator,
         kernel,
         support: Support::Spacings(2.5),
         ..Default::default()
     };
+    params.newton.reuse_factor = integrator.is_implicit();
     let a = neo_hookean_stretch(100.0, eps0);
     let mut s = SphSolver::new(
         vec![body(set, law("neo-hookean", 100.0, 0.0)?, 100.0, Some(a))],

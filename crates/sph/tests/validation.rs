@@ -45,7 +45,7 @@ fn bar8_large_stretch_neo_hookean_is_stable() {
 #[ignore = "long study (~1 min): the 4000-particle bar against the triangle-wave series"]
 fn bar4000_small_matches_series() {
     let (dp, da, dev, wall, steps) =
-        bar4000(0.002, Integrator::SymplecticEuler, None, 40.0).unwrap();
+        bar4000(0.002, Integrator::SymplecticEuler, None, 40.0, false).unwrap();
     eprintln!("explicit: period {:+.2} %, amplitude {:+.2} %, max deviation {:.2} of ε0 L, {wall:.1} s wall, {steps} steps", dp * 100.0, da * 100.0, dev);
     assert!(dp.abs() < 0.03 && da.abs() < 0.05);
 }
@@ -89,7 +89,7 @@ fn cantilever_euler_bernoulli() {
 fn bar4000_small_implicit() {
     for dt in [0.1, 0.25] {
         let (dp, da, dev, wall, steps) =
-            bar4000(0.002, Integrator::Newmark, Some(dt), 40.0).unwrap();
+            bar4000(0.002, Integrator::Newmark, Some(dt), 40.0, true).unwrap();
         eprintln!("newmark dt {dt}: period {:+.2} %, amplitude {:+.2} %, max deviation {:.2} of ε0 L, {wall:.1} s wall, {steps} steps", dp * 100.0, da * 100.0, dev);
     }
 }
@@ -97,10 +97,12 @@ fn bar4000_small_implicit() {
 #[test]
 #[ignore = "speed study on BENCH.md's cantilever (not a timing assertion)"]
 fn cantilever_speed_report() {
-    let (ns, wps, it, tip) = cantilever_speed(Integrator::SymplecticEuler, 1e-4, 100).unwrap();
-    eprintln!("explicit dt 1e-4: {ns:.0} ns per particle-step, {wps:.1} wall s per simulated s, tip {tip:.5} m");
-    let (ns, wps, it2, tip) = cantilever_speed(Integrator::Newmark, 2e-3, 10).unwrap();
-    eprintln!("newmark dt 2e-3: {ns:.0} ns per particle-step, {wps:.1} wall s per simulated s, {it2:.2} Newton iterations per step, tip {tip:.5} m ({it})");
+    let r = cantilever_speed(Integrator::SymplecticEuler, 1e-4, 100, false).unwrap();
+    eprintln!("explicit dt 1e-4: {r:?}");
+    for reuse in [true, false] {
+        let r = cantilever_speed(Integrator::Newmark, 2e-3, 5, reuse).unwrap();
+        eprintln!("newmark dt 2e-3 reuse {reuse}: {r:?}");
+    }
 }
 
 /// The report's "fail miserably" case: point sets of 162, 1016 and 2025 particles

@@ -10,6 +10,7 @@ pub mod plot;
 pub mod report;
 pub mod scaling;
 pub mod sph_bench;
+pub mod sph_hourglass;
 pub mod two_discretisations;
 
 use serde::Serialize;
@@ -147,6 +148,10 @@ pub fn run_all(quick: bool, progress: &mut dyn FnMut(&str)) -> Report {
     conservation::run(quick, &mut r);
     progress("one scene, two discretisations (20 N bar: SPH vs MPM vs 1D reference)");
     two_discretisations::run(quick, &mut r);
+    if !quick {
+        progress("SPH hourglass control on/off (clamped bar in bending)");
+        sph_hourglass::run(quick, &mut r);
+    }
     r
 }
 

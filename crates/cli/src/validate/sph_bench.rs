@@ -79,34 +79,44 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| integrator | dt (s) | timed steps | ns per particle-step | wall s per simulated s | Newton iterations per step | tip deflection at the end (m) |"
+        "| integrator | dt (s) | timed steps | ns per particle-step | wall s per simulated s | Newton iterations per step | factorisations per step | tip deflection at the end (m) | linear solver |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     let mut json = Vec::new();
-    for (integrator, dt, steps) in [
-        (Integrator::SymplecticEuler, 1e-4, 200usize),
-        (Integrator::Newmark, 2e-3, 10),
+    for (integrator, dt, steps, reuse) in [
+        (Integrator::SymplecticEuler, 1e-4, 200usize, false),
+        (Integrator::Newmark, 2e-3, 10, true),
+        (Integrator::Newmark, 2e-3, 3, false),
     ] {
-        progress(&format!("cantilever {} dt {dt}", integrator.name()));
-        match cantilever_speed(integrator, dt, steps) {
-            Ok((ns, wps, it, tip)) => {
+        let name = if reuse {
+            format!("{} (reused factor)", integrator.name())
+        } else {
+            integrator.name().to_string()
+        };
+        progress(&format!("cantilever {name} dt {dt}"));
+        match cantilever_speed(integrator, dt, steps, reuse) {
+            Ok(r) => {
                 let _ = writeln!(
                     md,
-                    "| {} | {dt:e} | {steps} | {ns:.0} | {wps:.2} | {it:.2} | {tip:.5} |",
-                    integrator.name()
+                    "| {name} | {dt:e} | {steps} | {:.0} | {:.2} | {:.2} | {:.2} | {:.5} | {} |",
+                    r.ns_per_particle_step,
+                    r.wall_per_simulated_s,
+                    r.newton_per_step,
+                    r.factorisations_per_step,
+                    r.tip,
+                    r.linear
                 );
                 json.push(serde_json::json!({
-                    "integrator": integrator.name(), "dt": dt, "steps": steps,
-                    "ns_per_particle_step": ns, "wall_s_per_simulated_s": wps,
-                    "newton_iterations_per_step": it, "tip_deflection_m": tip,
+                    "integrator": name, "dt": dt, "steps": steps,
+                    "ns_per_particle_step": r.ns_per_particle_step,
+                    "wall_s_per_simulated_s": r.wall_per_simulated_s,
+                    "newton_iterations_per_step": r.newton_per_step,
+                    "factorisations_per_step": r.factorisations_per_step,
+                    "tip_deflection_m": r.tip, "simulated_s": r.time, "linear_solver": r.linear,
                 }));
             }
             Err(e) => {
-                let _ = writeln!(
-                    md,
-                    "| {} | {dt:e} | {steps} | failed: {e} | | | |",
-                    integrator.name()
-                );
+                let _ = writeln!(md, "| {name} | {dt:e} | {steps} | failed: {e} | | | | | |");
             }
         }
     }
@@ -119,7 +129,7 @@ pub fn bar4000_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::Val
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| integrator | dt (s) | steps | wall s for 20 s | period error | amplitude error | max deviation from the series / (ε₀ L) |"
+        "| integrator (implicit: reused factor) | dt (s) | steps | wall s for 20 s | period error | amplitude error | max deviation from the series / (ε₀ L) |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
     let mut json = Vec::new();
@@ -129,7 +139,9 @@ pub fn bar4000_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::Val
         (Integrator::Newmark, Some(0.25)),
     ] {
         progress(&format!("4000-particle bar {} {dt:?}", integrator.name()));
-        match bar4000(0.002, integrator, dt, 20.0) {
+        // Implicit runs reuse the factor (modified Newton): a full Newton step on this
+        // bar costs a two-ring assembly and a factorisation per iteration.
+        match bar4000(0.002, integrator, dt, 20.0, integrator.is_implicit()) {
             Ok((dp, da, dev, wall, steps)) => {
                 let dts = dt.map_or("CFL/2".to_string(), |d| format!("{d}"));
                 let _ = writeln!(

@@ -232,7 +232,7 @@ pub fn run(quick: bool, r: &mut Report) {
         p_ref,
         ref_wall,
     ));
-    let sph = bar4000_trajectory(EPS0, Integrator::SymplecticEuler, None, t_end);
+    let sph = bar4000_trajectory(EPS0, Integrator::SymplecticEuler, None, t_end, false);
     let mut curves = vec![(
         "1D reference".to_string(),
         reference.iter().step_by(10).cloned().collect::<Vec<_>>(),

@@ -14,6 +14,7 @@
 //! hourglass = 0.1                 # zero-energy-mode weight α (default 0.1; 0 = off)
 //! damping = 0.0                   # mass-proportional damping, 1/s
 //! newton_tolerance = 1e-6         # relative residual of Newton
+//! reuse_factorisation = false     # modified Newton: keep the Cholesky factor while it contracts
 //! initial_deformation = [[1.002, 0, 0], [0, 1, 0], [0, 0, 1]]
 //! [[sph.fixed]]
 //! min = [-1, -1, -1]
@@ -142,6 +143,9 @@ pub struct SphSection {
     pub cg_tolerance: Option<f64>,
     /// Backtracking line search (default true).
     pub line_search: Option<bool>,
+    /// Reuse the Cholesky factor across Newton iterations and steps, refreshing it when
+    /// convergence slows (modified Newton; default false).
+    pub reuse_factorisation: Option<bool>,
     /// Initial uniform deformation F0 of every body (rows), applied about
     /// `initial_deformation_anchor` to every non-fixed particle.
     pub initial_deformation: Option<[[f64; 3]; 3]>,
