@@ -176,10 +176,10 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
             "no SPH configuration of the sweep reached 1 % error on the bar wave (best {best_sph:.3e})"
         ),
     };
-    let cheapest_text = if do_sph {
-        format!("{cheapest_text}; {cheapest_sph_text}")
-    } else {
-        cheapest_text
+    let cheapest_text = match (do_mpm, do_sph) {
+        (true, true) => format!("{cheapest_text}; {cheapest_sph_text}"),
+        (false, true) => cheapest_sph_text,
+        _ => cheapest_text,
     };
     println!("{md}\n{cheapest_text}\n");
     // Scaling.
