@@ -89,6 +89,18 @@ impl<T: Real> Material<T> for FixedCorotated<T> {
     fn invertible(&self) -> bool {
         true
     }
+    /// Ψ = μ ‖F − R‖² + λ/2 (J − 1)² with R from the Newton polar iteration (the SVD
+    /// for J ≤ 0): the same value as the principal form μ Σ (σᵢ − 1)² + …, without an
+    /// SVD per particle (the solvers' energy diagnostics call this every step).
+    fn energy_density_batch(&self, f: &[Mat3<T>], out: &mut [T]) {
+        debug_assert_eq!(f.len(), out.len());
+        let half = T::lit(0.5);
+        for (o, fi) in out.iter_mut().zip(f) {
+            let r = polar_rotation(fi);
+            let j = fi.determinant() - T::one();
+            *o = self.mu * (fi - r).norm_squared() + half * self.lambda * j * j;
+        }
+    }
     /// τ = 2μ (F − R) Fᵀ + λ J (J − 1) I, with R from the Newton polar iteration
     /// ([`polar_rotation`], the SVD for J ≤ 0).
     fn kirchhoff_batch(&self, f: &[Mat3<T>], out: &mut [Mat3<T>]) {
@@ -129,4 +141,33 @@ pub fn create<T: Real>(mut p: Params) -> Result<Arc<dyn Material<T>>, MaterialEr
         p,
         &[],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use deform_core::material::conformance::Rng;
+
+    /// The polar-based batched Ψ equals the principal-stretch Ψ, inverted F included.
+    #[test]
+    fn batched_energy_equals_the_principal_form() {
+        let law = FixedCorotated::<f64>::new(3.0e4, 5.0e4);
+        let mut rng = Rng::new(17);
+        let fs: Vec<Mat3<f64>> = (0..2000)
+            .map(|k| {
+                let s = if k % 5 == 0 { -0.4 } else { 1.0 };
+                rng.rotation()
+                    * (Mat3::identity() * s + Mat3::from_fn(|_, _| rng.uniform(-0.6, 0.6)))
+            })
+            .collect();
+        let mut psi = vec![0.0; fs.len()];
+        law.energy_density_batch(&fs, &mut psi);
+        for (f, p) in fs.iter().zip(&psi) {
+            let want = law.energy_density(f);
+            assert!(
+                (p - want).abs() <= 1e-10 * want.abs().max(1.0),
+                "{f}: {p} vs {want}"
+            );
+        }
+    }
 }
