@@ -677,3 +677,43 @@ fn an_mpm_run_with_the_dynamic_plugin_equals_the_static_one() {
     assert_eq!(fd, fs, "particle states differ");
     assert_eq!(dd, ds, "diagnostics differ");
 }
+
+/// A plugin law that panics in the middle of an MPM run stops the step with the law's
+/// own message (not a bare "non-finite state"), and the process lives on.
+#[test]
+fn a_plugin_failure_mid_run_names_the_law_and_its_message() {
+    use deform_core::solver::{Solver, StepError};
+    use deform_mpm::{Body, MaterialGroup, MpmParams, MpmSolver, Volume};
+    let path = fixture("fixture-panicking-law");
+    let lib = PluginLibrary::load(&path).unwrap();
+    let law: Arc<dyn Material<f64>> = Arc::new(PluginMaterial::new(&lib, Params::new()).unwrap());
+    let params = MpmParams::new([0.0; 3], [1.0; 3], 1.0 / 32.0);
+    let h = 1.0 / 64.0;
+    let positions: Vec<[f64; 3]> = (0..6 * 6 * 6)
+        .map(|i| {
+            [
+                0.45 + h * (i % 6) as f64,
+                0.45 + h * (i / 6 % 6) as f64,
+                0.45 + h * (i / 36) as f64,
+            ]
+        })
+        .collect();
+    let body = Body::new(0, positions, Volume::Uniform(h * h * h));
+    let materials = vec![MaterialGroup {
+        name: "toy".into(),
+        law,
+        density: 1000.0,
+    }];
+    let mut solver = MpmSolver::new(params, materials, vec![body], vec![], vec![]).unwrap();
+    let dt = 0.5 * solver.stable_dt();
+    match solver.step(dt) {
+        Err(StepError::MaterialFailed { material, why, .. }) => {
+            assert_eq!(material, "toy");
+            assert!(
+                why.contains("boom") && why.contains("panicking-law"),
+                "{why}"
+            );
+        }
+        other => panic!("expected MaterialFailed, got {other:?}"),
+    }
+}

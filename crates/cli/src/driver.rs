@@ -35,7 +35,7 @@ pub struct Outcome {
 
 fn reason(e: &StepError) -> StopReason {
     match e {
-        StepError::NonFinite { .. } => StopReason::NonFinite,
+        StepError::NonFinite { .. } | StepError::MaterialFailed { .. } => StopReason::NonFinite,
         StepError::Inverted { .. } => StopReason::Inverted,
         StepError::LeftDomain { .. } => StopReason::LeftDomain,
         StepError::Unstable { .. } => StopReason::Unstable,

@@ -125,6 +125,17 @@ pub enum StepError {
     /// An implicit solve did not converge.
     #[error("implicit solve did not converge: {0}")]
     NoConvergence(String),
+    /// A material law failed (a plugin call that panicked or returned NaN): the state
+    /// became non-finite and the law said why ([`crate::Material::take_error`]).
+    #[error("material `{material}` failed at particle {particle}: {why}")]
+    MaterialFailed {
+        /// Particle index.
+        particle: usize,
+        /// Material name.
+        material: String,
+        /// The law's own message.
+        why: String,
+    },
 }
 
 /// A simulation that can be stepped and observed.

@@ -581,6 +581,18 @@ impl<T: Real> MpmSolver<T> {
             .chain(pa.f[slot].iter())
             .all(|q| q.is_finite());
         if !finite {
+            // A law that failed (a plugin) kept its message: report it, this particle's
+            // material first.
+            let failed = std::iter::once(mat)
+                .chain(0..self.materials.len())
+                .find_map(|m| Some((m, self.materials[m].law.take_error()?)));
+            if let Some((m, why)) = failed {
+                return StepError::MaterialFailed {
+                    particle,
+                    material: self.materials[m].name.clone(),
+                    why: why.to_string(),
+                };
+            }
             return StepError::NonFinite {
                 particle,
                 material,

@@ -348,7 +348,7 @@ pub fn check_frame(
 /// The failure a solver's [`StepError`] amounts to, at simulated time `time`.
 pub fn classify_step_error(e: &StepError, time: f64) -> Failure {
     let kind = match e {
-        StepError::NonFinite { .. } => FailureKind::NonFinite,
+        StepError::NonFinite { .. } | StepError::MaterialFailed { .. } => FailureKind::NonFinite,
         StepError::Inverted { .. } => FailureKind::Inversion,
         StepError::LeftDomain { .. } => FailureKind::ParticleEscape,
         StepError::Unstable { .. } => FailureKind::TimeStep,
