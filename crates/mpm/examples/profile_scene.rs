@@ -2,7 +2,8 @@
 //!
 //! `cargo run --release -p deform-mpm --example profile_scene -- SCENE.toml [steps] [threads]`
 //!
-//! It steps at the scene's dt (or `cfl × stable dt` for `dt = "auto"`) for `steps`
+//! It steps at the scene's dt (or the solver's stable dt, which includes the scene's
+//! `cfl`, for `dt = "auto"`) for `steps`
 //! steps (default 200) and prints ns per particle-step per phase: binning, P2G (with
 //! the stress), grid update (walls and colliders), G2P, plastic return, CFL wave-speed estimate.
 
@@ -36,14 +37,13 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let cfl = scene.simulation.cfl;
     let fixed = match scene.simulation.dt {
         TimeStep::Fixed(dt) => Some(dt),
         TimeStep::Auto => None,
     };
     let clock = std::time::Instant::now();
     for k in 0..steps {
-        let dt = fixed.unwrap_or_else(|| cfl * s.stable_dt());
+        let dt = fixed.unwrap_or_else(|| s.stable_dt());
         if let Err(e) = s.step(dt) {
             eprintln!("step {k}: {e}");
             break;
