@@ -4,6 +4,7 @@
 //! plots; [`report`] writes `validation.md`, `validation.json` and the SVGs.
 
 pub mod bar_wave;
+pub mod compression;
 pub mod conservation;
 pub mod free_fall;
 pub mod plot;
@@ -146,6 +147,11 @@ pub fn run_all(quick: bool, progress: &mut dyn FnMut(&str)) -> Report {
     bar_wave::validate(quick, &mut r);
     progress("conservation (free spinning cube)");
     conservation::run(quick, &mut r);
+    if !quick {
+        // Fails its recovery rows (see compression.rs): full run only, reported.
+        progress("compression of a cube to 10 % height and release");
+        compression::run(quick, &mut r);
+    }
     progress("one scene, two discretisations (20 N bar: SPH vs MPM vs 1D reference)");
     two_discretisations::run(quick, &mut r);
     if !quick {
