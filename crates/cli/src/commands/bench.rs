@@ -290,8 +290,14 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         args.solver,
         args.sph_max_particles
     );
+    // What else ran matters for every timing here: record the 1-minute load average.
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_owned))
+        .unwrap_or_else(|| "unknown".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     let doc = format!(
-        "# deform bench\n\nCommand: `{command}`; total wall time {total:.1} s (shared, loaded machine).\n\n## Bar wave: error vs wall time\n\n{md}\n{cheapest_text}.\n\n![Pareto](pareto.svg)\n\n{sph_md}## Scaling\n\n{smd}\n![scaling](scaling.svg)\n"
+        "# deform bench\n\nCommand: `{command}`; total wall time {total:.1} s; load average (1 min) at the end {load} on {cores} cores (this run's own threads count).\n\n## Bar wave: error vs wall time\n\n{md}\n{cheapest_text}.\n\n![Pareto](pareto.svg)\n\n{sph_md}## Scaling\n\n{smd}\n![scaling](scaling.svg)\n"
     );
     std::fs::write(args.out.join("benchmarks.md"), doc).map_err(CliError::run)?;
     let json = serde_json::json!({
