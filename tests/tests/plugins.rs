@@ -643,15 +643,7 @@ fn an_mpm_run_with_the_dynamic_plugin_equals_the_static_one() {
     let run = |law: Arc<dyn Material<f64>>| {
         let params = MpmParams::new([0.0; 3], [1.0; 3], 1.0 / 32.0);
         let h = 1.0 / 64.0;
-        let positions: Vec<[f64; 3]> = (0..10 * 10 * 10)
-            .map(|i| {
-                [
-                    0.42 + h * (i % 10) as f64,
-                    0.42 + h * (i / 10 % 10) as f64,
-                    0.42 + h * (i / 100) as f64,
-                ]
-            })
-            .collect();
+        let positions = cube_lattice(10, 0.42, h);
         let mut body =
             Body::new(0, positions, Volume::Uniform(h * h * h)).with_velocity([0.3, -0.5, 0.0]);
         body.angular_velocity = [0.0, 0.0, 4.0];
@@ -689,15 +681,7 @@ fn a_plugin_failure_mid_run_names_the_law_and_its_message() {
     let law: Arc<dyn Material<f64>> = Arc::new(PluginMaterial::new(&lib, Params::new()).unwrap());
     let params = MpmParams::new([0.0; 3], [1.0; 3], 1.0 / 32.0);
     let h = 1.0 / 64.0;
-    let positions: Vec<[f64; 3]> = (0..6 * 6 * 6)
-        .map(|i| {
-            [
-                0.45 + h * (i % 6) as f64,
-                0.45 + h * (i / 6 % 6) as f64,
-                0.45 + h * (i / 36) as f64,
-            ]
-        })
-        .collect();
+    let positions = cube_lattice(6, 0.45, h);
     let body = Body::new(0, positions, Volume::Uniform(h * h * h));
     let materials = vec![MaterialGroup {
         name: "toy".into(),
@@ -716,4 +700,17 @@ fn a_plugin_failure_mid_run_names_the_law_and_its_message() {
         }
         other => panic!("expected MaterialFailed, got {other:?}"),
     }
+}
+
+/// n³ points with spacing h from (lo, lo, lo).
+fn cube_lattice(n: usize, lo: f64, h: f64) -> Vec<[f64; 3]> {
+    (0..n * n * n)
+        .map(|i| {
+            [
+                lo + h * (i % n) as f64,
+                lo + h * (i / n % n) as f64,
+                lo + h * (i / (n * n)) as f64,
+            ]
+        })
+        .collect()
 }

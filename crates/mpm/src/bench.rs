@@ -51,8 +51,7 @@ pub fn bench_cube_solver<T: Real>(
     let mut params = MpmParams::new([0.0; 3], [1.0; 3], dx);
     params.threads = threads;
     let (e, nu, rho) = (1e5, 0.3, 1000.0);
-    let mu = e / (2.0 * (1.0 + nu));
-    let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let (mu, lambda) = deform_core::material::lame(e, nu);
     let materials = vec![MaterialGroup {
         name: "fixed-corotated".into(),
         law: Arc::new(FixedCorotated::<T>::new(mu, lambda)),

@@ -25,8 +25,7 @@ pub fn run(quick: bool, r: &mut Report) {
     params.gravity = [0.0; 3];
     params.wall = Wall::None;
     let (e, nu, rho) = (1e4, 0.3, 1000.0);
-    let mu = e / (2.0 * (1.0 + nu));
-    let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let (mu, lambda) = deform_core::material::lame(e, nu);
     let materials = vec![MaterialGroup {
         name: "fixed-corotated".into(),
         law: Arc::new(FixedCorotated::<f64>::new(mu, lambda)),

@@ -25,7 +25,7 @@ mod registry;
 
 pub use error::MaterialError;
 pub use params::{
-    lame_from_params, ParamSpec, ParamValue, Params, DENSITY, ELASTIC_SPECS, LAMBDA, MU,
+    lame, lame_from_params, ParamSpec, ParamValue, Params, DENSITY, ELASTIC_SPECS, LAMBDA, MU,
     POISSON_RATIO, YOUNGS_MODULUS,
 };
 pub use registry::{

@@ -340,6 +340,15 @@ pub const LAMBDA: ParamSpec = ParamSpec::positive("lambda", "Pa", "first Lamé p
 pub const DENSITY: ParamSpec =
     ParamSpec::positive("density", "kg/m³", "reference mass density ρ").with_default(1000.0);
 
+/// Lamé parameters (μ, λ) from Young's modulus E (Pa) and Poisson's ratio ν:
+/// μ = E / (2(1+ν)), λ = Eν / ((1+ν)(1−2ν)) (no validation: see [`lame_from_params`]).
+pub fn lame(e: f64, nu: f64) -> (f64, f64) {
+    (
+        e / (2.0 * (1.0 + nu)),
+        e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+    )
+}
+
 /// Reads isotropic elastic constants as (μ, λ) from either `youngs_modulus` and
 /// `poisson_ratio` (μ = E / (2(1+ν)), λ = Eν / ((1+ν)(1−2ν))) or `mu` and `lambda`.
 /// Mixing the two pairs, or giving half of one, is an error.
@@ -356,10 +365,7 @@ pub fn lame_from_params(model: &str, p: &mut Params) -> Result<(f64, f64), Mater
     if has_e {
         let e = p.take_spec(model, &YOUNGS_MODULUS)?;
         let nu = p.take_spec(model, &POISSON_RATIO)?;
-        Ok((
-            e / (2.0 * (1.0 + nu)),
-            e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
-        ))
+        Ok(lame(e, nu))
     } else if has_lame {
         let mu = p.take_spec(model, &MU)?;
         let lambda = p.take_spec(model, &LAMBDA)?;
