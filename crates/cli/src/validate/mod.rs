@@ -52,15 +52,9 @@ impl CaseResult {
         wall_s: f64,
     ) -> Self {
         Self {
-            case: case.into(),
-            solver: solver.into(),
-            variant: variant.into(),
-            resolution: resolution.into(),
-            measure: measure.into(),
-            error,
             tolerance: format!("< {tol:.0e}"),
-            wall_s,
             pass: error < tol,
+            ..Self::info(case, solver, variant, resolution, measure, error, wall_s)
         }
     }
 
