@@ -20,6 +20,8 @@ fn validate_quick_passes_and_writes_its_files() {
     assert!(stdout.contains("| free-fall | mpm |"), "{stdout}");
     assert!(stdout.contains("| bar-wave | mpm |"), "{stdout}");
     assert!(stdout.contains("| conservation | mpm |"), "{stdout}");
+    assert!(stdout.contains("| compression-10% | mpm |"), "{stdout}");
+    assert!(stdout.contains("| homogeneous-stretch | mpm |"), "{stdout}");
     assert!(!stdout.contains("FAIL"), "{stdout}");
     let json: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("validation.json")).expect("validation.json"),

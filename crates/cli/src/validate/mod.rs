@@ -7,8 +7,10 @@ pub mod bar_wave;
 pub mod compression;
 pub mod conservation;
 pub mod free_fall;
+pub mod homogeneous_stretch;
 pub mod plot;
 pub mod report;
+pub mod rubber_rings;
 pub mod scaling;
 pub mod sph_bench;
 pub mod sph_hourglass;
@@ -52,7 +54,7 @@ impl CaseResult {
         wall_s: f64,
     ) -> Self {
         Self {
-            tolerance: format!("< {tol:.0e}"),
+            tolerance: format!("< {}", tolerance_text(tol)),
             pass: error < tol,
             ..Self::info(case, solver, variant, resolution, measure, error, wall_s)
         }
@@ -79,6 +81,16 @@ impl CaseResult {
             wall_s,
             pass: error.is_finite(),
         }
+    }
+}
+
+/// A tolerance as users read it: plain decimals from 1e-3 up (`0.15`, `0.02`), powers
+/// of ten below (`1e-9`).
+fn tolerance_text(tol: f64) -> String {
+    if (1e-3..1e4).contains(&tol.abs()) {
+        format!("{tol}")
+    } else {
+        format!("{tol:.0e}")
     }
 }
 
@@ -141,10 +153,14 @@ pub fn run_all(quick: bool, progress: &mut dyn FnMut(&str)) -> Report {
     bar_wave::validate(quick, &mut r);
     progress("conservation (free spinning cube)");
     conservation::run(quick, &mut r);
+    progress("compression of a cube to 10 % height and release");
+    compression::run(quick, &mut r);
+    progress("homogeneous stretch by slip plates vs deform curves");
+    homogeneous_stretch::run(quick, &mut r);
     if !quick {
-        // Fails its recovery rows (see compression.rs): full run only, reported.
-        progress("compression of a cube to 10 % height and release");
-        compression::run(quick, &mut r);
+        // The energy row fails (see rubber_rings.rs): full run only, reported.
+        progress("colliding rubber rings (Gray, Monaghan & Swift 2001)");
+        rubber_rings::run(quick, &mut r);
     }
     progress("one scene, two discretisations (20 N bar: SPH vs MPM vs 1D reference)");
     two_discretisations::run(quick, &mut r);
@@ -164,5 +180,13 @@ mod tests {
             .map(|&h| (h, 3.0 * h * h))
             .collect();
         assert!((super::observed_order(&pts) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tolerances_read_as_written() {
+        assert_eq!(super::tolerance_text(0.15), "0.15");
+        assert_eq!(super::tolerance_text(0.05), "0.05");
+        assert_eq!(super::tolerance_text(1e-9), "1e-9");
+        assert_eq!(super::tolerance_text(1e-12), "1e-12");
     }
 }

@@ -11,17 +11,19 @@ pub fn table(r: &Report) -> String {
     let mut s = String::new();
     s.push_str("| case | solver | variant | resolution | error measure | error | tolerance | wall time (s) | pass |\n");
     s.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    // A `|` inside a cell would end it: escape it.
+    let cell = |text: &str| text.replace('|', "\\|");
     for c in &r.results {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {:.3e} | {} | {:.2} | {} |",
-            c.case,
-            c.solver,
-            c.variant,
-            c.resolution,
-            c.measure,
+            cell(&c.case),
+            cell(&c.solver),
+            cell(&c.variant),
+            cell(&c.resolution),
+            cell(&c.measure),
             c.error,
-            c.tolerance,
+            cell(&c.tolerance),
             c.wall_s,
             if c.pass { "pass" } else { "**FAIL**" }
         );
@@ -76,4 +78,27 @@ pub fn write(
         serde_json::to_string_pretty(&json)?,
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_bar_inside_a_cell_does_not_split_the_row() {
+        let mut r = super::Report::default();
+        r.results.push(super::super::CaseResult::info(
+            "case",
+            "mpm",
+            "v",
+            "res",
+            "|x − 1|",
+            0.5,
+            1.0,
+        ));
+        let t = super::table(&r);
+        let row = t.lines().nth(2).expect("a row");
+        // Nine cells: ten unescaped bars.
+        let bars = row.replace("\\|", "").matches('|').count();
+        assert_eq!(bars, 10, "{row}");
+        assert!(row.contains("\\|x − 1\\|"), "{row}");
+    }
 }
