@@ -10,9 +10,12 @@
 //! What must hold (the three): energy exchange (the kinetic energy of the
 //! approach goes into elastic energy and back: KE falls below half its initial value
 //! at the deepest point of the impact, and the rings rebound, their centre-of-mass
-//! velocities reversed); no tensile instability and no numerical fracture (each ring
-//! stays one connected piece: the neighbour graph of its particles, links shorter than
-//! 1.75 × the rest spacing, keeps one component, `deform_core::stability`); and the
+//! velocities reversed); no tensile instability (no clumping: no two particles of a
+//! ring ever come closer than half the rest spacing h, checked every 50 steps; the
+//! physical strains here, v/c ≈ 6 % at impact and t/2R ≈ 14 % in bending, keep pairs
+//! above ≈ 0.8 h, the instability pulls them far closer) and no numerical fracture
+//! (each ring stays one connected piece: the neighbour graph of its particles, links
+//! shorter than 1.75 h, keeps one component, `deform_core::stability`); and the
 //! energy is bounded: KE + Ψ at the end within 15 % of the initial (an undamped
 //! elastic collision; MPM's transfers and the shared-grid impact dissipate a little).
 //!
@@ -29,7 +32,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use deform_core::solver::{FrameData, Solver};
-use deform_core::stability::connected_components;
+use deform_core::stability::{connected_components, min_pair_distance};
 use deform_materials::elastic::neo_hookean::NeoHookean;
 use deform_mpm::{Body, MaterialGroup, MpmParams, MpmSolver, Volume, Wall};
 
@@ -60,6 +63,9 @@ struct Outcome {
     rebound: f64,
     /// Connected components per ring at the end (1 each when nothing fractured).
     components: [usize; 2],
+    /// Smallest distance between two particles of the same ring over the run (checked
+    /// every 50 steps), over the rest spacing h.
+    min_gap: f64,
     /// (t, KE/E₀), (t, Ψ/E₀).
     ke: Vec<(f64, f64)>,
     psi: Vec<(f64, f64)>,
@@ -122,6 +128,14 @@ fn run_one(dx: f64) -> Result<Outcome, String> {
     let t0 = Instant::now();
     let (mut ke_min, mut psi_max) = (f64::INFINITY, 0.0f64);
     let (mut ke, mut psi) = (Vec::new(), Vec::new());
+    let mut min_gap = f64::INFINITY;
+    let mut gap = |frame: &FrameData| {
+        for part in [&frame.position[..nl], &frame.position[nl..]] {
+            if let Some(d) = min_pair_distance(part, h) {
+                min_gap = min_gap.min(d / h);
+            }
+        }
+    };
     while s.time() < T_END {
         let dt = s.stable_dt().min(T_END - s.time()).max(1e-12);
         s.step(dt)
@@ -131,10 +145,15 @@ fn run_one(dx: f64) -> Result<Outcome, String> {
         psi_max = psi_max.max(d.elastic_energy / e0);
         ke.push((s.time() * 1e3, d.kinetic_energy / e0));
         psi.push((s.time() * 1e3, d.elastic_energy / e0));
+        if s.steps() % 50 == 0 {
+            s.frame(&mut frame);
+            gap(&frame);
+        }
     }
     let wall_s = t0.elapsed().as_secs_f64();
     let d = s.diagnostics();
     s.frame(&mut frame);
+    gap(&frame);
     let vx: f64 = frame.velocity[..nl].iter().map(|v| v[0]).sum::<f64>() / nl as f64;
     Ok(Outcome {
         particles: s.particle_count(),
@@ -146,6 +165,7 @@ fn run_one(dx: f64) -> Result<Outcome, String> {
             connected_components(&frame.position[..nl], radius),
             connected_components(&frame.position[nl..], radius),
         ],
+        min_gap,
         ke,
         psi,
         wall_s,
@@ -211,6 +231,12 @@ pub fn run(quick: bool, r: &mut Report) {
         0.15,
         o.wall_s,
     ));
+    r.results.push(with_tol(
+        "min distance of two particles of a ring / rest spacing (no clumping)",
+        o.min_gap,
+        "> 0.5",
+        o.min_gap > 0.5,
+    ));
     let pieces = (o.components[0] + o.components[1]) as f64;
     r.results.push(with_tol(
         "connected pieces at the end (no fracture: 2)",
@@ -242,7 +268,7 @@ mod tests {
             println!("{} = {:.4e} ({})", row.measure, row.error, row.tolerance);
         }
         assert!(r.notes.is_empty(), "{:?}", r.notes);
-        assert_eq!(r.results.len(), 5);
+        assert_eq!(r.results.len(), 6);
         r.results
     }
 

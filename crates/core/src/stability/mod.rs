@@ -206,24 +206,12 @@ pub fn classify_history(
         .find_map(|(t, d, w)| check_diagnostics(d0, d, *t, *w, limits))
 }
 
-/// Number of connected components of the graph joining particles closer than
-/// `radius` (m). Non-finite positions are isolated vertices. O(N) expected, with a
-/// hash grid of cell `radius`.
-pub fn connected_components(positions: &[[f64; 3]], radius: f64) -> usize {
-    let n = positions.len();
-    if n == 0 {
-        return 0;
-    }
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
+/// Calls `f(i, j, d²)` once for every pair i < j of particles closer than `radius`
+/// (m), with a hash grid of cell `radius` (O(N) expected). Non-finite positions have
+/// no pairs.
+fn for_each_pair_within(positions: &[[f64; 3]], radius: f64, mut f: impl FnMut(usize, usize, f64)) {
     if !(radius.is_finite() && radius > 0.0) {
-        return n;
+        return;
     }
     let inv = 1.0 / radius;
     let cell = |x: &[f64; 3]| -> Option<[i64; 3]> {
@@ -240,7 +228,6 @@ pub fn connected_components(positions: &[[f64; 3]], radius: f64) -> usize {
         }
     }
     let r2 = radius * radius;
-    let mut components = n;
     for (i, x) in positions.iter().enumerate() {
         let Some(c) = cell(x) else { continue };
         for dx in -1..=1 {
@@ -256,18 +243,48 @@ pub fn connected_components(positions: &[[f64; 3]], radius: f64) -> usize {
                         let y = &positions[j];
                         let d2 = (0..3).map(|d| (x[d] - y[d]).powi(2)).sum::<f64>();
                         if d2 < r2 {
-                            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-                            if a != b {
-                                parent[a] = b;
-                                components -= 1;
-                            }
+                            f(i, j, d2);
                         }
                     }
                 }
             }
         }
     }
+}
+
+/// Number of connected components of the graph joining particles closer than
+/// `radius` (m). Non-finite positions are isolated vertices. O(N) expected, with a
+/// hash grid of cell `radius`.
+pub fn connected_components(positions: &[[f64; 3]], radius: f64) -> usize {
+    let n = positions.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut components = n;
+    for_each_pair_within(positions, radius, |i, j, _| {
+        let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+        if a != b {
+            parent[a] = b;
+            components -= 1;
+        }
+    });
     components
+}
+
+/// The smallest distance between two particles, m, if some pair is closer than
+/// `radius` (`None` otherwise). Particle clumping, the signature of the tensile
+/// instability, shows as pairs far closer than the rest spacing.
+pub fn min_pair_distance(positions: &[[f64; 3]], radius: f64) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for_each_pair_within(positions, radius, |_, _, d2| {
+        best = Some(best.map_or(d2, |b| b.min(d2)));
+    });
+    best.map(f64::sqrt)
 }
 
 /// Checks one frame against the initial one: non-finite positions or velocities,

@@ -60,6 +60,25 @@ fn components_of_lattices() {
 }
 
 #[test]
+fn min_pair_distance_of_lattices_and_clumps() {
+    let h = 0.1;
+    let mut a = lattice(4, h, [-0.2, 0.0, 0.0]);
+    let d = min_pair_distance(&a, 1.5 * h).expect("pairs");
+    assert!((d - h).abs() < 1e-12, "{d}");
+    // Nothing within half the spacing.
+    assert_eq!(min_pair_distance(&a, 0.5 * h), None);
+    // A clump: one particle 0.1 h from another.
+    a.push([a[5][0] + 0.01, a[5][1], a[5][2]]);
+    let d = min_pair_distance(&a, 1.5 * h).expect("pairs");
+    assert!((d - 0.01).abs() < 1e-12, "{d}");
+    // NaN particles and a bad radius are ignored, no panic.
+    a.push([f64::NAN; 3]);
+    assert!(min_pair_distance(&a, 1.5 * h).is_some());
+    assert_eq!(min_pair_distance(&a, f64::NAN), None);
+    assert_eq!(min_pair_distance(&[], h), None);
+}
+
+#[test]
 fn components_negative_coordinates_and_chain() {
     // A chain along x crossing the origin (cells of negative index) is one piece.
     let chain: Vec<[f64; 3]> = (-20..20).map(|i| [i as f64 * 0.01, -0.005, 0.0]).collect();
