@@ -24,7 +24,9 @@
 //! 3 ms, the same with PIC/FLIP 0.95 or 0.99 (50 % / 37 %) and the cubic kernel (35 %).
 //! The loss is not only the impact: 2 % by first contact, 18 % by the deepest point,
 //! then about 6 % per ms while the separated rings ring, so it is the grid's damping
-//! of the walls' bending modes with 3–4 cells across, and it converges slowly with dx.
+//! of the walls' vibration with 3–4 cells across, and it converges slowly with dx. The
+//! study below isolates it: one ring ringing without a collision loses 21 % / 16 % of
+//! its vibration energy in 1.5 ms at rest (26 % / 20 % translating at 36 m/s).
 //! The case therefore runs only in the full `deform validate`, its energy row reported
 //! as failing; CI runs the other rows (`rings_bounce_without_fracture`).
 
@@ -288,5 +290,70 @@ mod tests {
     #[ignore = "known failure (module docs): the rings lose 35 % (dx = 3.33 mm) / 31 % (2.5 mm) of KE + Ψ by 3 ms, mostly the grid damping the walls' bending modes"]
     fn rings_keep_their_energy() {
         assert!(rows(true).iter().all(|x| x.pass));
+    }
+}
+
+#[cfg(test)]
+mod study {
+    use super::*;
+    use deform_core::math::{Mat3, Vec3};
+
+    /// One ring ringing in its ovalisation mode, at rest and translating at 36 m/s
+    /// (the rebound speed): is the energy loss the grid damping the mode, or the mode
+    /// moving through the grid?
+    fn ring_energy_loss(vx: f64, dx: f64, t_end: f64) -> f64 {
+        let mut params = MpmParams::new([-0.15, 0.0, 0.0], [0.15, 0.12, 0.03], dx);
+        params.gravity = [0.0; 3];
+        params.wall = Wall::None;
+        let k = RHO * C0 * C0;
+        let mu = 0.22 * k;
+        let materials = vec![MaterialGroup {
+            name: "rubber".into(),
+            law: Arc::new(NeoHookean::<f64>::new(mu, k - 2.0 * mu / 3.0)),
+            density: RHO,
+        }];
+        let h = dx / 2.0;
+        let start = -0.5 * vx * t_end;
+        let body = Body::new(0, ring(start, h), Volume::Uniform(h * h * h));
+        let mut s =
+            MpmSolver::<f64>::new(params, materials, vec![body], vec![], vec![]).expect("solver");
+        // Ovalisation: v = (g (x − cx), −g (y − cy), 0) + translation, C = diag(g, −g, 0).
+        let g = 300.0;
+        let xs: Vec<_> = s.particles().positions().to_vec();
+        let parts = s.particles_mut();
+        for (v, x) in parts.velocities_mut().iter_mut().zip(&xs) {
+            *v = Vec3::new(vx + g * (x[0] - start), -g * (x[1] - 0.06), 0.0);
+        }
+        for c in parts.affine_mut() {
+            *c = Mat3::from_diagonal(&Vec3::new(g, -g, 0.0));
+        }
+        let d0 = s.diagnostics();
+        let e0 = d0.kinetic_energy + d0.elastic_energy - 0.5 * total_mass(&s) * vx * vx;
+        while s.time() < t_end {
+            let dt = s.stable_dt().min(t_end - s.time()).max(1e-12);
+            s.step(dt).expect("step");
+        }
+        let d = s.diagnostics();
+        let e = d.kinetic_energy + d.elastic_energy - 0.5 * total_mass(&s) * vx * vx;
+        1.0 - e / e0
+    }
+
+    fn total_mass(s: &MpmSolver<f64>) -> f64 {
+        s.particles().masses().iter().sum()
+    }
+
+    #[test]
+    #[ignore = "study (prints): energy loss of a ringing ring at rest and translating"]
+    fn ringing_ring_energy_loss() {
+        for dx in [0.01 / 3.0, 0.0025] {
+            for vx in [0.0, 36.0] {
+                let loss = ring_energy_loss(vx, dx, 1.5e-3);
+                println!(
+                    "dx {:.2} mm, vx {vx} m/s: {:.1} % of the vibration energy lost in 1.5 ms",
+                    dx * 1e3,
+                    100.0 * loss
+                );
+            }
+        }
     }
 }
