@@ -231,20 +231,15 @@ pub fn run(quick: bool, r: &mut Report) {
                 CaseResult::below(CASE, "mpm", &v, res.clone(), measure, error, tol, o.wall_s);
             if pushout {
                 // The push-out variant documents the trade-off: information only.
-                CaseResult {
-                    tolerance: "—".into(),
-                    pass: error.is_finite(),
-                    ..row
-                }
+                row.judged("—", error.is_finite())
             } else {
                 row
             }
         };
-        r.results.push(CaseResult {
-            tolerance: "> 0".into(),
-            pass: o.jmin > 0.0,
-            ..CaseResult::info(CASE, "mpm", &v, res.clone(), "min det F", o.jmin, o.wall_s)
-        });
+        r.results.push(
+            CaseResult::info(CASE, "mpm", &v, res.clone(), "min det F", o.jmin, o.wall_s)
+                .judged("> 0", o.jmin > 0.0),
+        );
         let hmin = CaseResult::info(
             CASE,
             "mpm",
@@ -255,11 +250,7 @@ pub fn run(quick: bool, r: &mut Report) {
             o.wall_s,
         );
         r.results.push(if gap < 0.1 {
-            CaseResult {
-                tolerance: "≤ 0.12".into(),
-                pass: o.hmin <= 0.12,
-                ..hmin
-            }
+            hmin.judged("≤ 0.12", o.hmin <= 0.12)
         } else {
             hmin
         });

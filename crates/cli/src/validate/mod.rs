@@ -53,10 +53,17 @@ impl CaseResult {
         tol: f64,
         wall_s: f64,
     ) -> Self {
+        Self::info(case, solver, variant, resolution, measure, error, wall_s)
+            .judged(format!("< {}", tolerance_text(tol)), error < tol)
+    }
+
+    /// The same row judged by another criterion: `tolerance` as text, and whether the
+    /// row passes.
+    pub fn judged(self, tolerance: impl Into<String>, pass: bool) -> Self {
         Self {
-            tolerance: format!("< {}", tolerance_text(tol)),
-            pass: error < tol,
-            ..Self::info(case, solver, variant, resolution, measure, error, wall_s)
+            tolerance: tolerance.into(),
+            pass,
+            ..self
         }
     }
 

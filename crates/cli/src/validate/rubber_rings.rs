@@ -197,10 +197,8 @@ pub fn run(quick: bool, r: &mut Report) {
         }
     };
     let res = format!("dx = {:.2} mm, {} particles", dx * 1e3, o.particles);
-    let with_tol = |measure: &str, value: f64, tol: &str, pass: bool| CaseResult {
-        tolerance: tol.into(),
-        pass,
-        ..CaseResult::info(CASE, "mpm", v, res.clone(), measure, value, o.wall_s)
+    let with_tol = |measure: &str, value: f64, tol: &str, pass: bool| {
+        CaseResult::info(CASE, "mpm", v, res.clone(), measure, value, o.wall_s).judged(tol, pass)
     };
     r.results.push(with_tol(
         "min KE / E₀ (energy into the rings' deformation)",
