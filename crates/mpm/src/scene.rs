@@ -9,7 +9,8 @@
 //!   ([`deform_core::sampling`]) with uniform volume dx³ / (particles per cell) and a
 //!   rigid initial motion v + ω × (x − reference point) (APIC gets C = [ω]×);
 //! * each `[[collider]]` → a [`Collider`] whose local origin is the shape's reference
-//!   point (box centre, sphere/cylinder centre, a half-space's `point`);
+//!   point (box centre, sphere/cylinder centre, a half-space's `point`, a mesh's own
+//!   origin placed at `position`; the mesh's distance field was sampled by the scene);
 //! * each `[[probe]]` → a box [`Probe`].
 
 use deform_core::collider::{Keyframe, Motion, Pose, Shape};
@@ -116,6 +117,7 @@ pub fn collider(c: &scene::ColliderSpec, origin: &str) -> Result<Collider, Scene
             axis,
         },
         scene::Shape::HalfSpace { normal, .. } => Shape::HalfSpace { normal },
+        scene::Shape::Mesh { ref sdf, .. } => Shape::Mesh { sdf: sdf.clone() },
         scene::Shape::Torus { .. } => {
             return Err(SceneBuildError::Unsupported {
                 origin: origin.into(),

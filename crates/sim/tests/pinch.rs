@@ -118,3 +118,56 @@ fn grid_contact_alone_lets_particles_into_the_fingers() {
     eprintln!("without push-out: min φ = {worst:.3e} m, max grip {grip:.3} N");
     assert!(worst < 0.0);
 }
+
+#[test]
+fn mesh_fingers_from_a_scene_file_do_not_tunnel() {
+    // The fingers of the pinch scene as `shape = "mesh"` colliders: the left one an
+    // OBJ in metres, the right one a binary STL in millimetres (scale = 0.001), both a
+    // 6 × 50 × 60 mm box centred on its own origin, placed at the primitive fingers'
+    // centres. Distance fields at the default spacing dx / 2 = 2 mm.
+    let dir = std::env::temp_dir().join(format!("deform-sim-mesh-pinch-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    let m = finger_mesh();
+    let mut obj = String::from("# finger, m\n");
+    for v in &m.vertices {
+        obj += &format!("v {} {} {}\n", v[0], v[1], v[2]);
+    }
+    for t in &m.triangles {
+        obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(dir.join("meshes/finger.obj"), obj).unwrap();
+    std::fs::write(
+        dir.join("meshes/finger_mm.stl"),
+        m.scaled(1000.0).to_binary_stl(),
+    )
+    .unwrap();
+    let text = common::pinch_scene(0.004, 2)
+        .replace(
+            "shape = \"box\"\nmin = [0.028, 0.018, 0.03]\nmax = [0.034, 0.068, 0.09]",
+            "shape = \"mesh\"\nfile = \"meshes/finger.obj\"\nposition = [0.031, 0.043, 0.06]",
+        )
+        .replace(
+            "shape = \"box\"\nmin = [0.086, 0.018, 0.03]\nmax = [0.092, 0.068, 0.09]",
+            "shape = \"mesh\"\nfile = \"meshes/finger_mm.stl\"\nscale = 0.001\nposition = [0.089, 0.043, 0.06]",
+        );
+    assert_eq!(text.matches("shape = \"mesh\"").count(), 2);
+    let mut sim = common::sim(&text, &dir.join("pinch_mesh.toml").display().to_string());
+    // Solid at the origin (the exact −3 mm is interpolated as −2 mm there: the medial
+    // plane of a 6 mm slab falls between field nodes 2 mm apart).
+    for name in ["left_finger", "right_finger"] {
+        let s = sim.tool_state_now(sim.tool_index(name).unwrap()).unwrap();
+        let phi = s.signed_distance(&s.pose.position).0;
+        assert!(phi < -0.0019, "{name}: φ = {phi} m at its origin");
+    }
+    let (worst, crossed, grip, steps) = pinch(&mut sim, true);
+    eprintln!(
+        "mesh fingers from the scene: {} particles, {steps} steps, min φ = {worst:.3e} m, crossed = {crossed}, max grip {grip:.3} N",
+        sim.particles().len()
+    );
+    assert!(
+        worst >= 0.0,
+        "a particle ended a step inside a finger: φ = {worst}"
+    );
+    assert_eq!(crossed, 0, "particles passed through a finger");
+    assert!(grip > 0.5, "grip force only {grip} N");
+}

@@ -9,6 +9,7 @@ fn robot_scenes_build() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
     for (name, tools, at_least) in [
         ("gripper_pinch_dough.toml", 3, 18_000),
+        ("gripper_pinch_dough_mesh.toml", 3, 18_000),
         ("rolling_pin.toml", 2, 5_000),
         ("band_on_pegs.toml", 2, 3_000),
     ] {

@@ -136,28 +136,39 @@ particles_per_cell = 2
     assert!(w[4].abs() < 0.02 * tx.abs());
 }
 
-#[test]
-fn a_plate_under_a_pressed_block_reads_its_weight_plus_the_pressing_force() {
-    // A press (box tool) moves down 1 mm into the block's top in 20 ms and holds.
-    let extra = r#"
+/// A press moving down 1 mm into the block's top in 20 ms and holding: a 30 × 10 ×
+/// 30 mm box tool given by `shape_keys` (centred at (0.055, 0.045, 0.045) at t = 0).
+fn press_scene(shape_keys: &str) -> String {
+    scene(&format!(
+        r#"
 [[collider]]
 name = "press"
-shape = "box"
-min = [0.04, 0.04, 0.03]
-max = [0.07, 0.05, 0.06]
+{shape_keys}
 boundary = "sticky"
 motion = "keyframes"
 keyframes = [
-  { time = 0.0, position = [0.055, 0.045, 0.045] },
-  { time = 0.02, position = [0.055, 0.044, 0.045] },
+  {{ time = 0.0, position = [0.055, 0.045, 0.045] }},
+  {{ time = 0.02, position = [0.055, 0.044, 0.045] }},
 ]
-"#;
-    let mut sim = common::sim(&scene(extra), "press.toml");
+"#
+    ))
+}
+
+const PRESS_BOX: &str = "shape = \"box\"\nmin = [0.04, 0.04, 0.03]\nmax = [0.07, 0.05, 0.06]";
+
+/// Runs the press scene; returns (plate's total reading N, press load N, weight N).
+fn press(text: &str, origin: &str) -> (f64, f64, f64) {
+    let mut sim = common::sim(text, origin);
     let weight = mass_of(&sim, 0) * G;
     let w = mean_wrenches(&mut sim, 0.2, 0.08);
     let (plate, press) = (w[0], w[1]);
-    let load = press[1]; // the material pushes the press up
-    let total = -plate[1];
+    // The material pushes the press up and the plate down.
+    (-plate[1], press[1], weight)
+}
+
+#[test]
+fn a_plate_under_a_pressed_block_reads_its_weight_plus_the_pressing_force() {
+    let (total, load, weight) = press(&press_scene(PRESS_BOX), "press.toml");
     eprintln!("plate F_y = {total} N; press F_y = {load} N; weight {weight} N");
     // The press load dominates the weight (so the sum is a real test of the readout).
     assert!(load > 5.0 * weight, "press load {load} N");
@@ -165,5 +176,44 @@ keyframes = [
         (total - (weight + load)).abs() < 0.02 * (weight + load),
         "plate reads {total} N, weight + load = {} N",
         weight + load
+    );
+}
+
+#[test]
+fn a_mesh_press_from_an_obj_file_reads_what_the_box_press_reads() {
+    // The same press as a triangle mesh in a scene file: an OBJ box centred on its
+    // own origin, placed by `position` and moved by the same keyframes.
+    let dir = std::env::temp_dir().join(format!("deform-sim-mesh-press-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = deform_core::collider::TriangleMesh::cuboid([0.015, 0.005, 0.015]);
+    let mut obj = String::new();
+    for v in &m.vertices {
+        obj += &format!("v {} {} {}\n", v[0], v[1], v[2]);
+    }
+    for t in &m.triangles {
+        obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(dir.join("press.obj"), obj).unwrap();
+    let mesh_keys = "shape = \"mesh\"\nfile = \"press.obj\"\nposition = [0.055, 0.045, 0.045]";
+    let origin = dir.join("press_mesh.toml").display().to_string();
+    let (total_m, load_m, weight) = press(&press_scene(mesh_keys), &origin);
+    let (total_b, load_b, _) = press(&press_scene(PRESS_BOX), "press.toml");
+    eprintln!(
+        "mesh press: plate {total_m} N, press {load_m} N; box press: plate {total_b} N, press {load_b} N; weight {weight} N"
+    );
+    // The box's distance field is linear within the 5 mm under its bottom face, where
+    // trilinear interpolation is exact, and a sticky tool uses only the sign of φ: the
+    // mesh tool constrains the same nodes, so the readings agree to round-off (a
+    // node within round-off of the face could flip; none does here).
+    assert!(
+        (load_m - load_b).abs() <= 1e-9 * load_b,
+        "mesh {load_m} N vs box {load_b} N"
+    );
+    assert!((total_m - total_b).abs() <= 1e-9 * total_b);
+    assert!(load_m > 5.0 * weight, "press load {load_m} N");
+    assert!(
+        (total_m - (weight + load_m)).abs() < 0.02 * (weight + load_m),
+        "plate reads {total_m} N, weight + load = {} N",
+        weight + load_m
     );
 }

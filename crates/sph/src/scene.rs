@@ -197,6 +197,7 @@ fn to_collider(c: &scene::ColliderSpec) -> Result<Collider, SphError> {
             axis,
         },
         Shape::HalfSpace { normal, .. } => collider::Shape::HalfSpace { normal },
+        Shape::Mesh { ref sdf, .. } => collider::Shape::Mesh { sdf: sdf.clone() },
         Shape::Torus { .. } => {
             return Err(SphError::Scene(format!(
                 "collider `{}`: torus colliders are not supported by the SPH solver",

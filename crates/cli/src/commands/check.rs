@@ -232,8 +232,25 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
         warnings.push("the frames would take more than 20 GiB of disk: raise frame_every".into());
     }
     for c in &scene.colliders {
+        let mesh = match &c.shape {
+            deform_core::scene::Shape::Mesh {
+                file, mesh, sdf, ..
+            } => {
+                let d = sdf.dims();
+                format!(
+                    " ({}: {} triangles; signed distance field {} × {} × {} nodes every {} m)",
+                    file.display(),
+                    mesh.triangles.len(),
+                    d[0],
+                    d[1],
+                    d[2],
+                    sdf.spacing()
+                )
+            }
+            _ => String::new(),
+        };
         println!(
-            "collider {}: {} {:?}, {}",
+            "collider {}: {}{mesh} {:?}, {}",
             c.name,
             c.shape.kind_name(),
             c.boundary,

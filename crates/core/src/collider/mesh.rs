@@ -316,6 +316,34 @@ impl TriangleMesh {
         }
     }
 
+    /// A copy with vertex coordinate d multiplied by `factors[d]` (a non-uniform scale;
+    /// positive factors keep the orientation).
+    pub fn scaled_by(&self, factors: [f64; 3]) -> Self {
+        Self {
+            vertices: self
+                .vertices
+                .iter()
+                .map(|v| std::array::from_fn(|d| v[d] * factors[d]))
+                .collect(),
+            triangles: self.triangles.clone(),
+        }
+    }
+
+    /// Enclosed volume, m³: |Σ_t a·(b × c)| / 6 over the triangles (the divergence
+    /// theorem; exact for a closed mesh of either orientation, meaningless for an open
+    /// one).
+    pub fn volume(&self) -> f64 {
+        let v: f64 = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = self.corners(t);
+                a.dot(&b.cross(&c))
+            })
+            .sum();
+        v.abs() / 6.0
+    }
+
     /// A copy with every vertex moved by `offset`, m.
     pub fn translated(&self, offset: [f64; 3]) -> Self {
         Self {

@@ -72,20 +72,16 @@ impl MeshSdf {
                 index,
             });
         }
-        let pad = if padding.is_finite() {
-            padding.max(spacing)
-        } else {
-            spacing
-        };
-        let (lo, hi) = mesh.bounds();
-        let origin: [f64; 3] = std::array::from_fn(|d| lo[d] - pad);
+        let (origin, nodes) = Self::grid(mesh, spacing, padding);
         let mut dims = [0usize; 3];
         for d in 0..3 {
-            let n = ((hi[d] + pad - origin[d]) / spacing).ceil() + 1.0;
+            let n = nodes[d];
             if !(n.is_finite() && n <= MAX_SDF_NODES as f64) {
-                return Err(MeshError::Sdf(format!("too many nodes along axis {d}")));
+                return Err(MeshError::Sdf(format!(
+                    "{n:e} nodes along axis {d} exceed the limit of {MAX_SDF_NODES} nodes; use a coarser spacing"
+                )));
             }
-            dims[d] = (n as usize).max(2);
+            dims[d] = n as usize;
         }
         let total = dims[0]
             .checked_mul(dims[1])
@@ -116,6 +112,23 @@ impl MeshSdf {
             dims,
             values,
         })
+    }
+
+    /// The grid [`from_mesh`](Self::from_mesh) would sample for these arguments,
+    /// without sampling it: the position of node (0, 0, 0) (m) and the node count per
+    /// axis (as `f64`, possibly huge; at least 2). Their product is the field's size,
+    /// checked against [`MAX_SDF_NODES`].
+    pub fn grid(mesh: &TriangleMesh, spacing: f64, padding: f64) -> ([f64; 3], [f64; 3]) {
+        let pad = if padding.is_finite() {
+            padding.max(spacing)
+        } else {
+            spacing
+        };
+        let (lo, hi) = mesh.bounds();
+        let origin: [f64; 3] = std::array::from_fn(|d| lo[d] - pad);
+        let nodes =
+            std::array::from_fn(|d| (((hi[d] + pad - origin[d]) / spacing).ceil() + 1.0).max(2.0));
+        (origin, nodes)
     }
 
     /// Position of node (0, 0, 0), m.

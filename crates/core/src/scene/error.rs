@@ -4,6 +4,7 @@ use std::fmt;
 
 use thiserror::Error;
 
+use crate::collider::MeshError;
 use crate::material::MaterialError;
 
 /// A place in a scene file: `file:line:column`, both 1-based, column in characters.
@@ -108,6 +109,18 @@ pub enum SceneError {
         /// Which axis and by how much.
         detail: String,
     },
+    /// A mesh collider's file could not be read or is not a usable mesh (missing
+    /// file, unknown format, a malformed line — the mesh error names the mesh file and
+    /// its line —, no triangles, a non-finite vertex).
+    #[error("{location}: collider `{collider}`: {error}")]
+    Mesh {
+        /// Where (the collider's `file` value).
+        location: Location,
+        /// The collider's name.
+        collider: String,
+        /// The mesh reader's error.
+        error: Box<MeshError>,
+    },
     /// The material registry rejected a material's model or parameters.
     #[error("{location}: material `{material}`: {error}")]
     Material {
@@ -130,6 +143,7 @@ impl SceneError {
             | SceneError::UnknownMaterial { location, .. }
             | SceneError::Duplicate { location, .. }
             | SceneError::OutsideDomain { location, .. }
+            | SceneError::Mesh { location, .. }
             | SceneError::Material { location, .. } => Some(location),
         }
     }

@@ -23,6 +23,7 @@ use std::sync::Arc;
 pub use error::{Location, SceneError};
 pub use shape::Shape;
 pub use sph::SphSection;
+pub use validate::SDF_PADDING_NODES;
 
 use crate::material::{FactoryScalar, Material, MaterialRegistry, Params};
 
@@ -351,6 +352,8 @@ pub enum ShapeKind {
     Torus,
     /// See [`Shape::HalfSpace`].
     HalfSpace,
+    /// See [`Shape::Mesh`] (colliders only).
+    Mesh,
 }
 
 /// `[[collider]]`.

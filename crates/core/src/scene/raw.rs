@@ -237,7 +237,22 @@ shape_struct!(RawCollider {
     keyframes: Option<S<Vec<S<RawKeyframe>>>>,
     boundary: Option<S<Boundary>>,
     friction: Option<S<f64>>,
+    file: Option<S<String>>,
+    scale: Option<S<RawScale>>,
+    sdf_spacing: Option<S<f64>>,
+    position: Option<V3>,
 });
+
+/// `scale = 0.001` or `[1, 2, 1]`.
+#[derive(Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a positive number or an array of 3 positive numbers"
+)]
+pub(crate) enum RawScale {
+    Same(f64),
+    PerAxis([f64; 3]),
+}
 
 shape_struct!(RawRegion {});
 

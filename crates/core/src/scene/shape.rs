@@ -1,4 +1,10 @@
-//! Analytic shapes of bodies, colliders and probe regions.
+//! Shapes of bodies, colliders and probe regions: analytic solids, and (colliders
+//! only) triangle meshes through their signed distance field.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::collider::{MeshSdf, TriangleMesh};
 
 /// A solid shape in world coordinates, m.
 #[derive(Clone, Debug, PartialEq)]
@@ -49,6 +55,22 @@ pub enum Shape {
         /// Unit outward normal.
         normal: [f64; 3],
     },
+    /// A triangle mesh read from an OBJ or STL file (colliders only). The file's
+    /// coordinates, multiplied by `scale`, are the tool's local frame; the mesh's own
+    /// origin (the file's (0, 0, 0)) sits at `position`, and is the reference point
+    /// that keyframes move and that torques are reported about.
+    Mesh {
+        /// The file, as resolved against the scene file's folder.
+        file: PathBuf,
+        /// World position of the mesh's origin at t = 0, m.
+        position: [f64; 3],
+        /// Scale factor per axis applied to the file's coordinates (> 0).
+        scale: [f64; 3],
+        /// The scaled mesh, in its local frame, m.
+        mesh: Arc<TriangleMesh>,
+        /// Its signed distance field (local frame), sampled when the scene is loaded.
+        sdf: Arc<MeshSdf>,
+    },
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -92,6 +114,9 @@ impl Shape {
                 d * d + a * a <= minor_radius * minor_radius
             }
             Shape::HalfSpace { point, normal } => dot(sub(p, point), normal) <= 0.0,
+            Shape::Mesh {
+                position, ref sdf, ..
+            } => sdf.signed_distance(&sub(p, position).into()).0 <= 0.0,
         }
     }
 
@@ -132,10 +157,20 @@ impl Shape {
                 ))
             }
             Shape::HalfSpace { .. } => None,
+            Shape::Mesh {
+                position, ref mesh, ..
+            } => {
+                let (lo, hi) = mesh.bounds();
+                Some((
+                    std::array::from_fn(|d| position[d] + lo[d]),
+                    std::array::from_fn(|d| position[d] + hi[d]),
+                ))
+            }
         }
     }
 
-    /// The shape's reference point (box and torus centre, …; a half-space's `point`), m:
+    /// The shape's reference point (box and torus centre, …; a half-space's `point`; a
+    /// mesh's origin placed at `position`), m:
     /// the point kinematic motion rotates about and keyframes place.
     pub fn reference_point(&self) -> [f64; 3] {
         match *self {
@@ -144,6 +179,7 @@ impl Shape {
             | Shape::Cylinder { center, .. }
             | Shape::Torus { center, .. } => center,
             Shape::HalfSpace { point, .. } => point,
+            Shape::Mesh { position, .. } => position,
         }
     }
 
@@ -160,6 +196,7 @@ impl Shape {
                 ..
             } => 2.0 * PI * PI * major_radius * minor_radius * minor_radius,
             Shape::HalfSpace { .. } => f64::INFINITY,
+            Shape::Mesh { ref mesh, .. } => mesh.volume(),
         }
     }
 
@@ -171,6 +208,7 @@ impl Shape {
             Shape::Cylinder { .. } => "cylinder",
             Shape::Torus { .. } => "torus",
             Shape::HalfSpace { .. } => "half-space",
+            Shape::Mesh { .. } => "mesh",
         }
     }
 }

@@ -374,3 +374,249 @@ fn mpm_solver_needs_mpm_table() {
     let (l, c) = pos(&t, "\"mpm\"");
     err_at(&t, l, c, &["no [mpm] table"]);
 }
+
+/// A scratch folder for mesh files, unique per test.
+fn mesh_dir(test: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("deform-scene-mesh-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(d.join("meshes")).unwrap();
+    d
+}
+
+/// GOOD with its plate collider replaced by `collider` lines.
+fn with_mesh_collider(collider: &str) -> String {
+    replace(
+        GOOD,
+        "shape = \"box\"\nmin = [0.3, 0.8, 0.3]\nmax = [0.7, 0.85, 0.7]",
+        collider,
+    )
+}
+
+/// A 0.4 × 0.05 × 0.4 m plate centred on its origin, as OBJ text.
+fn plate_obj() -> String {
+    let m = crate::collider::TriangleMesh::cuboid([0.2, 0.025, 0.2]);
+    let mut s = String::from("# plate\n");
+    for v in &m.vertices {
+        s += &format!("v {} {} {}\n", v[0], v[1], v[2]);
+    }
+    for t in &m.triangles {
+        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    s
+}
+
+/// Parses `text` as `dir/s.toml`; the error must point at the first `at` and contain
+/// every needle.
+fn mesh_err_at(dir: &std::path::Path, text: &str, at: &str, needles: &[&str]) -> String {
+    let origin = dir.join("s.toml").display().to_string();
+    let e = Scene::parse(text, &origin).expect_err("scene should be rejected");
+    let (l, c) = pos(text, at);
+    let loc = e.location().expect("located");
+    assert_eq!((loc.line, loc.column), (l, c), "wrong location for: {e}");
+    let msg = e.to_string();
+    assert!(msg.starts_with(&format!("{origin}:{l}:{c}: ")), "{msg}");
+    for n in needles {
+        assert!(msg.contains(n), "`{n}` not in: {msg}");
+    }
+    msg
+}
+
+#[test]
+fn mesh_collider_reads_obj_and_stl_relative_to_the_scene() {
+    let dir = mesh_dir("good");
+    std::fs::write(dir.join("meshes/plate.obj"), plate_obj()).unwrap();
+    // The same plate in millimetres as binary STL.
+    let mm = crate::collider::TriangleMesh::cuboid([200.0, 25.0, 200.0]);
+    std::fs::write(dir.join("meshes/plate_mm.stl"), mm.to_binary_stl()).unwrap();
+    let origin = dir.join("s.toml").display().to_string();
+    let obj = with_mesh_collider(
+        "shape = \"mesh\"\nfile = \"meshes/plate.obj\"\nposition = [0.5, 0.825, 0.5]",
+    );
+    let s = Scene::parse(&obj, &origin).unwrap_or_else(|e| panic!("{e}"));
+    let Shape::Mesh {
+        file,
+        position,
+        scale,
+        mesh,
+        sdf,
+    } = &s.colliders[0].shape
+    else {
+        panic!("not a mesh: {:?}", s.colliders[0].shape.kind_name());
+    };
+    assert_eq!(file, &dir.join("meshes/plate.obj"));
+    assert_eq!((*position, *scale), ([0.5, 0.825, 0.5], [1.0; 3]));
+    assert_eq!(mesh.triangles.len(), 12);
+    // Default node spacing dx / 2, padding SDF_PADDING_NODES spacings.
+    assert_eq!(sdf.spacing(), 0.5 * 0.015625);
+    assert!((sdf.origin()[1] - (-0.025 - SDF_PADDING_NODES * sdf.spacing())).abs() < 1e-15);
+    let shape = &s.colliders[0].shape;
+    assert_eq!(shape.reference_point(), [0.5, 0.825, 0.5]);
+    assert!((shape.volume() - 0.4 * 0.05 * 0.4).abs() < 1e-15);
+    let (lo, hi) = shape.bounding_box().unwrap();
+    assert!((lo[1] - 0.8).abs() < 1e-15 && (hi[0] - 0.7).abs() < 1e-15);
+    assert!(shape.contains([0.5, 0.81, 0.69]) && !shape.contains([0.5, 0.86, 0.5]));
+    // Kinematic motion and the contact rule are the collider's, as for primitives.
+    assert_eq!(s.colliders[0].boundary, Boundary::Slip);
+    assert_eq!(
+        s.colliders[0].motion,
+        Motion::Kinematic {
+            velocity: [0.0, -0.1, 0.0],
+            angular_velocity: [0.0; 3]
+        }
+    );
+
+    // The STL in mm, scaled, with an explicit spacing: the same field.
+    let stl = with_mesh_collider(
+        "shape = \"mesh\"\nfile = \"meshes/plate_mm.stl\"\nscale = 0.001\nsdf_spacing = 0.0078125\nposition = [0.5, 0.825, 0.5]",
+    );
+    let s2 = Scene::parse(&stl, &origin).unwrap_or_else(|e| panic!("{e}"));
+    let (Shape::Mesh { sdf: a, .. }, Shape::Mesh { sdf: b, .. }) =
+        (&s.colliders[0].shape, &s2.colliders[0].shape)
+    else {
+        panic!()
+    };
+    assert_eq!(a.dims(), b.dims());
+    let worst = a
+        .values()
+        .iter()
+        .zip(b.values())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    // STL stores f32: 0.2 m has a relative rounding of ~3e-8.
+    assert!(worst < 1e-8, "{worst}");
+    // A per-axis scale.
+    let t =
+        with_mesh_collider("shape = \"mesh\"\nfile = \"meshes/plate.obj\"\nscale = [1, 2, 0.5]");
+    let s3 = Scene::parse(&t, &origin).unwrap_or_else(|e| panic!("{e}"));
+    let (lo, hi) = s3.colliders[0].shape.bounding_box().unwrap();
+    assert_eq!((lo, hi), ([-0.2, -0.05, -0.1], [0.2, 0.05, 0.1]));
+    // Keyframes move the mesh origin; the first defaults to `position`.
+    let t = replace(
+        &obj,
+        "motion = \"kinematic\"\nvelocity = [0.0, -0.1, 0.0]",
+        "motion = \"keyframes\"\nkeyframes = [{ time = 0.0 }, { time = 1.0, position = [0.5, 0.7, 0.5] }]",
+    );
+    let s4 = Scene::parse(&t, &origin).unwrap_or_else(|e| panic!("{e}"));
+    let Motion::Keyframes(k) = &s4.colliders[0].motion else {
+        panic!()
+    };
+    assert_eq!(k[0].position, [0.5, 0.825, 0.5]);
+}
+
+#[test]
+fn mesh_collider_errors_are_located() {
+    let dir = mesh_dir("errors");
+    std::fs::write(dir.join("meshes/plate.obj"), plate_obj()).unwrap();
+    std::fs::write(
+        dir.join("meshes/bad.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 x\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("meshes/empty.obj"), "# nothing\nv 0 0 0\n").unwrap();
+    std::fs::write(dir.join("meshes/plate.ply"), "ply\n").unwrap();
+    let mesh = |rest: &str| with_mesh_collider(&format!("shape = \"mesh\"\n{rest}"));
+
+    // Missing file.
+    let t = mesh("file = \"meshes/nope.obj\"");
+    mesh_err_at(
+        &dir,
+        &t,
+        "\"meshes/nope.obj\"",
+        &["collider `plate`", "nope.obj"],
+    );
+    // Unknown extension.
+    let t = mesh("file = \"meshes/plate.ply\"");
+    mesh_err_at(
+        &dir,
+        &t,
+        "\"meshes/plate.ply\"",
+        &["unknown mesh format (expected .obj or .stl)"],
+    );
+    // A malformed line: the mesh file and its line.
+    let t = mesh("file = \"meshes/bad.obj\"");
+    let bad = dir.join("meshes/bad.obj").display().to_string();
+    mesh_err_at(
+        &dir,
+        &t,
+        "\"meshes/bad.obj\"",
+        &[&format!("{bad}:3: `x` is not a number")],
+    );
+    // No triangles.
+    let t = mesh("file = \"meshes/empty.obj\"");
+    mesh_err_at(
+        &dir,
+        &t,
+        "\"meshes/empty.obj\"",
+        &["the mesh has no triangles"],
+    );
+    // A field too big, with an explicit spacing and with the default (dx / 2 of a
+    // 1 km plate).
+    let t = mesh("file = \"meshes/plate.obj\"\nsdf_spacing = 1e-5");
+    mesh_err_at(
+        &dir,
+        &t,
+        "1e-5",
+        &[
+            "`collider.sdf_spacing` = 0.00001 m gives",
+            "at most 16777216 nodes",
+        ],
+    );
+    let t = mesh("file = \"meshes/plate.obj\"\nscale = 5000");
+    mesh_err_at(
+        &dir,
+        &t,
+        "\"meshes/plate.obj\"",
+        &[
+            "(the default, dx / 2)",
+            "distance-field nodes",
+            "coarser sdf_spacing",
+        ],
+    );
+    // Bad values.
+    let t = mesh("file = \"meshes/plate.obj\"\nscale = [1, 0, 1]");
+    mesh_err_at(
+        &dir,
+        &t,
+        "[1, 0, 1]",
+        &["`collider.scale` is [1.0, 0.0, 1.0]"],
+    );
+    let t = mesh("file = \"meshes/plate.obj\"\nsdf_spacing = -1");
+    mesh_err_at(&dir, &t, "-1\n", &["`collider.sdf_spacing` is -1"]);
+    let t = mesh("file = \"\"");
+    mesh_err_at(&dir, &t, "\"\"", &["`collider.file` is empty"]);
+    // Keys of the wrong shape, both ways; a mesh needs its file.
+    let t = mesh("file = \"meshes/plate.obj\"\nradius = 0.1");
+    mesh_err_at(
+        &dir,
+        &t,
+        "0.1\n",
+        &[
+            "`collider.radius` does not apply to shape \"mesh\"",
+            "takes file",
+        ],
+    );
+    let t = mesh("position = [0.5, 0.5, 0.5]");
+    mesh_err_at(&dir, &t, "\"mesh\"", &["`collider.file` is missing"]);
+    let t = replace(
+        GOOD,
+        "max = [0.7, 0.85, 0.7]",
+        "max = [0.7, 0.85, 0.7]\nfile = \"a.obj\"",
+    );
+    mesh_err_at(
+        &dir,
+        &t,
+        "\"a.obj\"",
+        &["`collider.file` does not apply to shape \"box\""],
+    );
+    // Bodies cannot be meshes.
+    let t = replace(
+        GOOD,
+        "shape = \"box\"\nmin = [0.4, 0.4, 0.4]\nmax = [0.6, 0.6, 0.6]",
+        "shape = \"mesh\"",
+    );
+    mesh_err_at(
+        &dir,
+        &t,
+        "\"mesh\"",
+        &["`body.shape` is \"mesh\", which only colliders support"],
+    );
+}

@@ -4,8 +4,14 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::Path;
 
-use super::raw::{self, RawDt, RawPpc, ShapeFields, S, V3};
+use super::raw::{self, RawDt, RawPpc, RawScale, ShapeFields, S, V3};
 use super::*;
+use crate::collider::sdf::MAX_SDF_NODES;
+use crate::collider::{MeshSdf, TriangleMesh};
+
+/// A mesh collider's signed distance field covers the mesh's bounding box padded by
+/// this many node spacings on every side.
+pub const SDF_PADDING_NODES: f64 = 2.0;
 
 /// Text and file name, to turn spans into locations.
 struct Ctx<'a> {
@@ -171,9 +177,23 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
         names.insert(n.clone(), loc.line);
         Ok(n)
     };
+    // A mesh's distance field defaults to half the solver's resolution.
+    let sdf_default = match simulation.solver {
+        SolverKind::Mpm => mpm.as_ref().map(|m| (0.5 * m.dx, "dx / 2")),
+        SolverKind::Sph => sph
+            .as_ref()
+            .and_then(|s| {
+                s.spacing.or_else(|| {
+                    s.spacing_per_axis
+                        .map(|a| a.iter().cloned().fold(f64::INFINITY, f64::min))
+                })
+            })
+            .filter(|h| h.is_finite() && *h > 0.0)
+            .map(|h| (0.5 * h, "sph.spacing / 2")),
+    };
     let mut colliders = Vec::new();
     for c in &raw.collider {
-        let spec = collider(&ctx, c.get_ref())?;
+        let spec = collider(&ctx, c.get_ref(), scene_dir, sdf_default)?;
         let name = claim(&c.get_ref().name, spec.name.clone())?;
         colliders.push(ColliderSpec { name, ..spec });
     }
@@ -439,13 +459,24 @@ fn shape(
         ShapeKind::Cylinder => "cylinder",
         ShapeKind::Torus => "torus",
         ShapeKind::HalfSpace => "half-space",
+        ShapeKind::Mesh => "mesh",
     };
+    if kind == ShapeKind::Mesh {
+        // Colliders build their mesh before coming here; bodies and regions have none.
+        return ctx.invalid(
+            f.shape.span(),
+            &format!("{table}.shape"),
+            "is \"mesh\", which only colliders support",
+            "\"box\", \"sphere\", \"cylinder\" or \"torus\"",
+        );
+    }
     let takes: &[&str] = match kind {
         ShapeKind::Box => &["min", "max"],
         ShapeKind::Sphere => &["center", "radius"],
         ShapeKind::Cylinder => &["center", "radius", "length", "axis"],
         ShapeKind::Torus => &["center", "major_radius", "minor_radius", "axis"],
         ShapeKind::HalfSpace => &["point", "normal"],
+        ShapeKind::Mesh => &[],
     };
     let expected = format!("shape \"{kind_name}\" takes {}", takes.join(", "));
     let given: [(&str, Option<Range<usize>>); 10] = [
@@ -542,6 +573,7 @@ fn shape(
                 minor_radius,
             }
         }
+        ShapeKind::Mesh => unreachable!("rejected above"),
         ShapeKind::HalfSpace => {
             if !allow_unbounded {
                 return ctx.invalid(
@@ -660,18 +692,42 @@ fn body(
     })
 }
 
-fn collider(ctx: &Ctx, c: &raw::RawCollider) -> Result<ColliderSpec, SceneError> {
+fn collider(
+    ctx: &Ctx,
+    c: &raw::RawCollider,
+    scene_dir: &Path,
+    sdf_default: Option<(f64, &str)>,
+) -> Result<ColliderSpec, SceneError> {
     let name = check_name(ctx, &c.name, "collider.name")?;
     let fields = c.shape_fields();
-    if *fields.shape.get_ref() == ShapeKind::Torus {
+    let kind = *fields.shape.get_ref();
+    if kind == ShapeKind::Torus {
         return ctx.invalid(
             fields.shape.span(),
             "collider.shape",
             "is \"torus\", which colliders do not support",
-            "\"box\", \"sphere\", \"cylinder\" or \"half-space\"",
+            "\"box\", \"sphere\", \"cylinder\", \"half-space\" or \"mesh\"",
         );
     }
-    let shape = shape(ctx, &fields, "collider", true)?;
+    let shape = if kind == ShapeKind::Mesh {
+        mesh_shape(ctx, c, &name, scene_dir, sdf_default)?
+    } else {
+        let mesh_keys = [
+            ("file", c.file.as_ref().map(|v| v.span())),
+            ("scale", c.scale.as_ref().map(|v| v.span())),
+            ("sdf_spacing", c.sdf_spacing.as_ref().map(|v| v.span())),
+            ("position", c.position.as_ref().map(|v| v.span())),
+        ];
+        if let Some((key, Some(span))) = mesh_keys.into_iter().find(|(_, s)| s.is_some()) {
+            return ctx.invalid(
+                span,
+                &format!("collider.{key}"),
+                format!("does not apply to shape \"{}\"", shape_kind_name(kind)),
+                "shape = \"mesh\" for file, scale, sdf_spacing and position",
+            );
+        }
+        shape(ctx, &fields, "collider", true)?
+    };
     let kind = c
         .motion
         .as_ref()
@@ -803,6 +859,150 @@ fn collider(ctx: &Ctx, c: &raw::RawCollider) -> Result<ColliderSpec, SceneError>
             .as_ref()
             .map_or(Boundary::Sticky, |b| *b.get_ref()),
         friction,
+    })
+}
+
+fn shape_kind_name(kind: ShapeKind) -> &'static str {
+    match kind {
+        ShapeKind::Box => "box",
+        ShapeKind::Sphere => "sphere",
+        ShapeKind::Cylinder => "cylinder",
+        ShapeKind::Torus => "torus",
+        ShapeKind::HalfSpace => "half-space",
+        ShapeKind::Mesh => "mesh",
+    }
+}
+
+/// A `shape = "mesh"` collider: reads the file (relative to the scene's folder),
+/// scales it and samples its signed distance field. Every failure points at the key
+/// responsible (`file` for the mesh itself, `sdf_spacing` — or `file` when the
+/// spacing is the default — for a field too large).
+fn mesh_shape(
+    ctx: &Ctx,
+    c: &raw::RawCollider,
+    name: &str,
+    scene_dir: &Path,
+    sdf_default: Option<(f64, &str)>,
+) -> Result<Shape, SceneError> {
+    let f = c.shape_fields();
+    let expected = "shape \"mesh\" takes file, scale, sdf_spacing, position";
+    let primitive = [
+        ("min", f.min.map(|v| v.span())),
+        ("max", f.max.map(|v| v.span())),
+        ("center", f.center.map(|v| v.span())),
+        ("radius", f.radius.map(|v| v.span())),
+        ("axis", f.axis.map(|v| v.span())),
+        ("length", f.length.map(|v| v.span())),
+        ("major_radius", f.major_radius.map(|v| v.span())),
+        ("minor_radius", f.minor_radius.map(|v| v.span())),
+        ("point", f.point.map(|v| v.span())),
+        ("normal", f.normal.map(|v| v.span())),
+    ];
+    if let Some((key, Some(span))) = primitive.into_iter().find(|(_, s)| s.is_some()) {
+        return ctx.invalid(
+            span,
+            &format!("collider.{key}"),
+            "does not apply to shape \"mesh\"",
+            expected,
+        );
+    }
+    let Some(file) = &c.file else {
+        return ctx.invalid(
+            f.shape.span(),
+            "collider.file",
+            "is missing",
+            "file = \"<path to an .obj or .stl file>\", relative to the scene file's folder",
+        );
+    };
+    if file.get_ref().is_empty() {
+        return ctx.invalid(
+            file.span(),
+            "collider.file",
+            "is empty",
+            "a path to an .obj or .stl file, relative to the scene file's folder",
+        );
+    }
+    let scale = match &c.scale {
+        None => [1.0; 3],
+        Some(s) => {
+            let v = match s.get_ref() {
+                RawScale::Same(x) => [*x; 3],
+                RawScale::PerAxis(a) => *a,
+            };
+            if !v.iter().all(|x| x.is_finite() && *x > 0.0) {
+                return ctx.invalid(
+                    s.span(),
+                    "collider.scale",
+                    format!("is {v:?}"),
+                    "a positive number, or 3 of them [sx, sy, sz] (e.g. 0.001 for a file in mm)",
+                );
+            }
+            v
+        }
+    };
+    let position = match &c.position {
+        None => [0.0; 3],
+        Some(p) => ctx.finite3(p, "collider.position")?,
+    };
+    let located = |error| SceneError::Mesh {
+        location: ctx.loc(file.span()),
+        collider: name.to_string(),
+        error: Box::new(error),
+    };
+    let path = scene_dir.join(file.get_ref());
+    let mesh = TriangleMesh::load(&path).map_err(located)?;
+    let mesh = if scale == [1.0; 3] {
+        mesh
+    } else {
+        mesh.scaled_by(scale)
+    };
+    let (spacing, spacing_span, how) = match &c.sdf_spacing {
+        Some(h) => (
+            ctx.positive(h, "collider.sdf_spacing", "m")?,
+            h.span(),
+            String::new(),
+        ),
+        None => match sdf_default {
+            Some((h, rule)) => (h, file.span(), format!(" (the default, {rule})")),
+            None => {
+                return ctx.invalid(
+                    f.shape.span(),
+                    "collider.sdf_spacing",
+                    "is missing and the scene has no grid or particle spacing to take it from",
+                    "sdf_spacing = <m>, the node spacing of the mesh's signed distance field",
+                )
+            }
+        },
+    };
+    let padding = SDF_PADDING_NODES * spacing;
+    let (_, nodes) = MeshSdf::grid(&mesh, spacing, padding);
+    let total: f64 = nodes.iter().product();
+    if total.is_nan() || total > MAX_SDF_NODES as f64 {
+        let (lo, hi) = mesh.bounds();
+        let size: [f64; 3] = std::array::from_fn(|d| hi[d] - lo[d]);
+        return ctx.invalid(
+            spacing_span,
+            "collider.sdf_spacing",
+            format!(
+                "= {spacing} m{how} gives {:.0} × {:.0} × {:.0} = {total:.3e} distance-field nodes around the {:.4} × {:.4} × {:.4} m mesh `{}`",
+                nodes[0],
+                nodes[1],
+                nodes[2],
+                size[0],
+                size[1],
+                size[2],
+                path.display()
+            ),
+            &format!("at most {MAX_SDF_NODES} nodes (MAX_SDF_NODES): set a coarser sdf_spacing"),
+        );
+    }
+    let sdf = MeshSdf::from_mesh(&mesh, spacing, padding).map_err(located)?;
+    Ok(Shape::Mesh {
+        file: path,
+        position,
+        scale,
+        mesh: Arc::new(mesh),
+        sdf: Arc::new(sdf),
     })
 }
 
