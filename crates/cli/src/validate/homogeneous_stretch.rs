@@ -24,6 +24,13 @@
 //! (cell-crossing noise), and the largest relative difference between the window mean
 //! of the stress and the window mean of the curve at the gauge stretch, over
 //! |λ − 1| ≥ 0.05, is the error.
+//!
+//! SPH (total Lagrangian, no grid to grip with) gets the force-controlled version of
+//! the same test: a free–free bar starting in the curve's homogeneous state at λ =
+//! 1.1, 1.25, 1.5 with the matching end loads ±A₀ P11(λ) on its end faces, damped to
+//! rest; the error is the relative difference between the applied P11 and the curve at
+//! the gauge stretch the bar settles at. A solver whose forces or volumes were off (the
+//! report's SPH had forces 4× too large) settles elsewhere.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -37,6 +44,8 @@ use deform_materials::elastic::fixed_corotated::FixedCorotated;
 use deform_materials::elastic::neo_hookean::NeoHookean;
 use deform_materials::elastic::stvk::StVenantKirchhoff;
 use deform_mpm::{Body, MaterialGroup, MpmParams, MpmSolver, Probe, Volume, Wall};
+use deform_sph::{BodySpec, Boundary as SphBoundary, Centering, Load, ParticleSet, Region};
+use deform_sph::{Probe as SphProbe, SphParams, SphSolver, Support};
 
 use super::{CaseResult, Plot, Report};
 
@@ -218,6 +227,110 @@ fn run_one(law: Arc<dyn Material<f64>>, end: f64, dx: f64) -> Result<Run, String
     })
 }
 
+/// The SPH bar of the stretch case: 1 m × 0.2 m × 0.2 m, node-centred spacing 4 cm
+/// (26 × 6 × 6 = 936 particles; node-centred volumes sum to the box, so A₀ = 0.04 m²).
+const SPH_L: f64 = 1.0;
+const SPH_W: f64 = 0.2;
+const SPH_SPACING: f64 = 0.04;
+
+/// One SPH load level: the bar starts in the homogeneous state of `deform curves` at
+/// stretch `target` and carries the matching end loads ±A₀ P11(target), free–free,
+/// with mass-proportional damping; returns (gauge stretch, applied P11, curve P11 at
+/// the gauge stretch) at rest.
+fn sph_one(law: &Arc<dyn Material<f64>>, target: f64) -> Result<(f64, f64, f64), String> {
+    let set = ParticleSet::lattice(
+        [0.0; 3],
+        [SPH_L, SPH_W, SPH_W],
+        SPH_SPACING,
+        Centering::Node,
+    )
+    .map_err(|e| e.to_string())?;
+    let mut lateral = [1.0f64; 2];
+    let f0 =
+        deform_materials::curves::deformation(law.as_ref(), Mode::Uniaxial, target, &mut lateral)
+            .map_err(|e| format!("curve at λ = {target}: {e:?}"))?;
+    let p_applied = law.first_piola(&f0)[(0, 0)];
+    let force = p_applied * SPH_W * SPH_W;
+    let slab = |x: f64| Region::Box {
+        min: [x - 0.25 * SPH_SPACING, -1e9, -1e9],
+        max: [x + 0.25 * SPH_SPACING, 1e9, 1e9],
+    };
+    let (gl, gr) = (7.0 * SPH_SPACING, SPH_L - 7.0 * SPH_SPACING);
+    let boundary = SphBoundary {
+        loads: vec![
+            Load {
+                region: slab(0.0),
+                force: [-force, 0.0, 0.0],
+                release_time: f64::INFINITY,
+            },
+            Load {
+                region: slab(SPH_L),
+                force: [force, 0.0, 0.0],
+                release_time: f64::INFINITY,
+            },
+        ],
+        probes: vec![
+            SphProbe {
+                name: "gauge_left".into(),
+                region: slab(gl),
+            },
+            SphProbe {
+                name: "gauge_right".into(),
+                region: slab(gr),
+            },
+        ],
+        ..Default::default()
+    };
+    let f0_rows: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| f0[(i, j)]));
+    let body = BodySpec {
+        particles: set,
+        material: law.clone(),
+        material_name: "block".into(),
+        material_id: 0,
+        density: 1000.0,
+        velocity: [0.0; 3],
+        initial_deformation: Some((f0_rows, [0.5 * SPH_L, 0.5 * SPH_W, 0.5 * SPH_W])),
+    };
+    let params = SphParams {
+        support: Support::Spacings(2.5),
+        damping: SPH_DAMPING,
+        ..Default::default()
+    };
+    let mut s = SphSolver::new(vec![body], params, boundary).map_err(|e| e.to_string())?;
+    let dt = 0.5 * s.stable_dt();
+    let mut readings = Vec::new();
+    let (mut sum, mut n) = (0.0, 0usize);
+    while s.time() < SPH_T_END {
+        s.step(dt)
+            .map_err(|e| format!("t = {:.3} s: {e}", s.time()))?;
+        if s.time() > SPH_T_END - 0.1 {
+            s.probe_readings(&mut readings);
+            sum += (readings[1].position[0] - readings[0].position[0]) / (gr - gl);
+            n += 1;
+        }
+    }
+    let l = sum / n.max(1) as f64;
+    let c = stress_at(
+        law.as_ref(),
+        Mode::Uniaxial,
+        StressMeasure::Nominal,
+        l,
+        &mut lateral,
+    )
+    .map_err(|e| format!("curve at λ = {l}: {e:?}"))?;
+    Ok((l, p_applied, c))
+}
+
+/// The stretches of the SPH load levels (tension only: the free–free bar, 5 widths
+/// long, would buckle under end loads at ≈ 3 % compression).
+const SPH_TARGETS: [f64; 3] = [1.1, 1.25, 1.5];
+
+/// Mass-proportional damping of the SPH bar, 1/s (about 0.6 of critical for its
+/// fundamental mode, 2π / 0.2 s).
+const SPH_DAMPING: f64 = 40.0;
+/// Time the SPH bar is run, s (the last 0.1 s are averaged).
+const SPH_T_END: f64 = 1.0;
+
 /// The laws compared (every built-in hyperelastic family with a uniaxial curve).
 fn laws() -> Vec<(&'static str, Arc<dyn Material<f64>>)> {
     let (mu, lambda) = deform_core::material::lame(1e5, 0.3);
@@ -295,6 +408,32 @@ pub fn run(quick: bool, r: &mut Report) {
             }
         }
     }
+    for (name, law) in laws() {
+        let variant = format!("cubic spline explicit, {name}, end loads, damped to rest");
+        let t0 = Instant::now();
+        let mut error = 0.0f64;
+        let mut failure = None;
+        for target in SPH_TARGETS {
+            match sph_one(&law, target) {
+                Ok((_, p, c)) => error = error.max(((p - c) / c).abs()),
+                Err(e) => failure = Some(format!("λ = {target}: {e}")),
+            }
+        }
+        if let Some(e) = failure {
+            r.notes.push(format!("{CASE} (sph, {variant}): {e}"));
+            error = f64::INFINITY;
+        }
+        r.results.push(CaseResult::below(
+            CASE,
+            "sph",
+            &variant,
+            format!("26 × 6 × 6 = 936 particles, λ = {SPH_TARGETS:?}"),
+            "max abs(P11 loads / P11 curve at the gauge stretch − 1)",
+            error,
+            TOLERANCE,
+            t0.elapsed().as_secs_f64(),
+        ));
+    }
     if !curves.is_empty() {
         r.plots.push(Plot {
             file: "homogeneous_stretch.svg".into(),
@@ -318,7 +457,7 @@ mod tests {
             println!("{} {} = {:.4e}", row.variant, row.measure, row.error);
         }
         assert!(r.notes.is_empty(), "{:?}", r.notes);
-        assert_eq!(r.results.len(), 12);
+        assert_eq!(r.results.len(), 15);
         assert!(r.results.iter().all(|x| x.pass), "{:?}", r.results);
     }
 
