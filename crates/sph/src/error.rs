@@ -54,6 +54,16 @@ pub enum SphError {
     /// The scene could not be turned into a solver.
     #[error("scene: {0}")]
     Scene(String),
+    /// A value of the scene's `[sph]` table is invalid (at the value's place in the file).
+    #[error("{location}: `sph.{key}` {problem}")]
+    SceneValue {
+        /// `file:line:column` of the value (of the `[sph]` table when the key is absent).
+        location: deform_core::scene::Location,
+        /// The key below `[sph]`, e.g. `hourglass` or `fixed.2` (1-based entry).
+        key: String,
+        /// What is wrong and what was expected.
+        problem: String,
+    },
     /// A material could not be created.
     #[error(transparent)]
     Material(#[from] deform_core::material::MaterialError),

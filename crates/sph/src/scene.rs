@@ -16,29 +16,41 @@ use crate::kernel::KernelKind;
 use crate::particles::{Centering, ParticleSet};
 use crate::solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, Support};
 
-fn bad(key: &str, problem: impl Into<String>) -> SphError {
-    SphError::Scene(format!("`sph.{key}` {}", problem.into()))
+/// An error at `sph.key`, prefixed with the key's `file:line:column` (the `[sph]`
+/// table's when the key is absent) as the rest of the scene parser does.
+fn bad(s: &SphSection, key: &str, problem: impl Into<String>) -> SphError {
+    let problem = problem.into();
+    match s.location(key) {
+        Some(loc) => SphError::SceneValue {
+            location: loc.clone(),
+            key: key.to_string(),
+            problem,
+        },
+        None => SphError::Scene(format!("`sph.{key}` {problem}")),
+    }
 }
 
-fn region(r: &SphRegion, key: &str) -> Result<Region, SphError> {
+fn region(s: &SphSection, r: &SphRegion, key: &str) -> Result<Region, SphError> {
     match (r.min, r.max, r.center, r.radius) {
         (Some(min), Some(max), None, None) => Ok(Region::Box { min, max }),
         (None, None, Some(center), Some(radius)) if radius > 0.0 => {
             Ok(Region::Sphere { center, radius })
         }
         _ => Err(bad(
+            s,
             key,
             "needs either min and max (a box) or center and a positive radius (a ball)",
         )),
     }
 }
 
-fn axis(s: &str, key: &str) -> Result<usize, SphError> {
+fn axis(sec: &SphSection, s: &str, key: &str) -> Result<usize, SphError> {
     match s {
         "x" => Ok(0),
         "y" => Ok(1),
         "z" => Ok(2),
         _ => Err(bad(
+            sec,
             key,
             format!("is `{s}`; expected \"x\", \"y\" or \"z\""),
         )),
@@ -54,6 +66,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     if let Some(i) = &s.integrator {
         p.integrator = Integrator::from_name(i).ok_or_else(|| {
             bad(
+                s,
                 "integrator",
                 format!("is `{i}`; expected \"symplectic-euler\", \"backward-euler\", \"newmark\" or \"linearised\""),
             )
@@ -62,6 +75,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     if let Some(k) = &s.kernel {
         p.kernel = KernelKind::from_name(k).ok_or_else(|| {
             bad(
+                s,
                 "kernel",
                 format!("is `{k}`; expected \"cubic-spline\" or \"cosine\""),
             )
@@ -71,7 +85,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     p.support = match rule {
         "fixed-radius" => match (s.support, s.support_radius) {
             (Some(_), Some(_)) => {
-                return Err(bad("support", "and `sph.support_radius` are exclusive"))
+                return Err(bad(s, "support", "and `sph.support_radius` are exclusive"))
             }
             (Some(k), None) => Support::Spacings(k),
             (None, Some(h)) => Support::Radius(h),
@@ -83,16 +97,62 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
         },
         other => {
             return Err(bad(
+                s,
                 "neighbour_rule",
                 format!("is `{other}`; expected \"fixed-radius\" or \"report\""),
             ))
         }
     };
+    let nonneg = |key: &str, v: f64, unit: &str| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(s, key, format!("is {v}; expected a number ≥ 0{unit}")))
+        }
+    };
+    let positive = |key: &str, v: f64, unit: &str| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(
+                s,
+                key,
+                format!("is {v}; expected a positive number{unit}"),
+            ))
+        }
+    };
+    let above_one = |key: &str, v: f64| {
+        if v.is_finite() && v > 1.0 {
+            Ok(v)
+        } else {
+            Err(bad(s, key, format!("is {v}; expected a factor > 1")))
+        }
+    };
+    match p.support {
+        Support::Spacings(k) => {
+            positive("support", k, " (spacings)")?;
+        }
+        Support::Radius(h) => {
+            positive("support_radius", h, " (m)")?;
+        }
+        Support::Report { factor, h_factor } => {
+            above_one("report_factor", factor)?;
+            above_one("report_h_factor", h_factor)?;
+        }
+    }
+    if let Some(sp) = s.spacing {
+        positive("spacing", sp, " (m)")?;
+    }
+    if let Some(sp) = s.spacing_per_axis {
+        for v in sp {
+            positive("spacing_per_axis", v, " (m)")?;
+        }
+    }
     if let Some(a) = s.hourglass {
-        p.hourglass = a;
+        p.hourglass = nonneg("hourglass", a, "")?;
     }
     if let Some(c) = s.damping {
-        p.damping = c;
+        p.damping = nonneg("damping", c, " (1/s)")?;
     }
     if let Some(c) = &s.contact {
         p.contact = match c.as_str() {
@@ -100,6 +160,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
             "penalty" => Contact::Penalty,
             _ => {
                 return Err(bad(
+                    s,
                     "contact",
                     format!("is `{c}`; expected \"projection\" or \"penalty\""),
                 ))
@@ -108,13 +169,14 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     }
     if let Some(k) = s.penalty_stiffness {
         if !(k > 0.0) {
-            return Err(bad("penalty_stiffness", "must be positive (N/m)"));
+            return Err(bad(s, "penalty_stiffness", "must be positive (N/m)"));
         }
         p.penalty_stiffness = k;
     }
     if let Some(t) = s.newton_tolerance {
         if !(t > 0.0 && t < 1.0) {
             return Err(bad(
+                s,
                 "newton_tolerance",
                 format!("is {t}; expected 0 < tolerance < 1"),
             ));
@@ -123,7 +185,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     }
     if let Some(n) = s.newton_max_iterations {
         if n == 0 {
-            return Err(bad("newton_max_iterations", "must be at least 1"));
+            return Err(bad(s, "newton_max_iterations", "must be at least 1"));
         }
         p.newton.max_iterations = n;
     }
@@ -133,6 +195,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     if let Some(l) = &s.linear_solver {
         p.newton.linear = LinearSolver::from_name(l).ok_or_else(|| {
             bad(
+                s,
                 "linear_solver",
                 format!("is `{l}`; expected \"auto\", \"cholesky\" or \"cg\""),
             )
@@ -141,6 +204,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     if let Some(t) = s.cg_tolerance {
         if !(t > 0.0 && t < 1.0) {
             return Err(bad(
+                s,
                 "cg_tolerance",
                 format!("is {t}; expected 0 < tolerance < 1"),
             ));
@@ -262,6 +326,7 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
         Some("cell") => Centering::Cell,
         Some(c) => {
             return Err(bad(
+                s,
                 "centering",
                 format!("is `{c}`; expected \"node\" or \"cell\""),
             ))
@@ -271,12 +336,13 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
     let f0 = s
         .initial_deformation
         .map(|f| (f, s.initial_deformation_anchor.unwrap_or([0.0; 3])));
-    for pts in &s.points {
+    for (k, pts) in s.points.iter().enumerate() {
         if pts.body == 0 || pts.body > scene.bodies.len() {
             return Err(bad(
-                "points.body",
+                s,
+                &format!("points.{}", k + 1),
                 format!(
-                    "is {}; expected a body number 1..={}",
+                    "has body = {}; expected a body number 1..={}",
                     pts.body,
                     scene.bodies.len()
                 ),
@@ -298,10 +364,15 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
                     (Some(h), None) => [h; 3],
                     (None, Some(h)) => h,
                     (Some(_), Some(_)) => {
-                        return Err(bad("spacing", "and `sph.spacing_per_axis` are exclusive"))
+                        return Err(bad(
+                            s,
+                            "spacing",
+                            "and `sph.spacing_per_axis` are exclusive",
+                        ))
                     }
                     (None, None) => {
                         return Err(bad(
+                            s,
                             "spacing",
                             "is required to sample bodies on a lattice (m)",
                         ))
@@ -322,20 +393,22 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
         });
     }
     let mut boundary = Boundary::default();
-    for r in &s.fixed {
-        boundary.fixed.push(region(r, "fixed")?);
+    for (k, r) in s.fixed.iter().enumerate() {
+        boundary
+            .fixed
+            .push(region(s, r, &format!("fixed.{}", k + 1))?);
     }
-    for p in &s.prescribed {
+    for (k, p) in s.prescribed.iter().enumerate() {
         boundary.prescribed.push(Prescribed {
-            region: region(&p.region, "prescribed")?,
+            region: region(s, &p.region, &format!("prescribed.{}", k + 1))?,
             velocity: p.velocity,
             start: p.start.unwrap_or(0.0),
             stop: p.stop.unwrap_or(f64::INFINITY),
         });
     }
-    for l in &s.load {
+    for (k, l) in s.load.iter().enumerate() {
         boundary.loads.push(Load {
-            region: region(&l.region, "load")?,
+            region: region(s, &l.region, &format!("load.{}", k + 1))?,
             force: l.force,
             release_time: l.release_time.unwrap_or(f64::INFINITY),
         });
@@ -351,8 +424,8 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
     }
     if let Some(vp) = &s.velocity_profile {
         boundary.velocity_profile = Some((
-            axis(&vp.component, "velocity_profile.component")?,
-            axis(&vp.axis, "velocity_profile.axis")?,
+            axis(s, &vp.component, "velocity_profile")?,
+            axis(s, &vp.axis, "velocity_profile")?,
             vp.amplitude,
             vp.length,
             vp.power.unwrap_or(2.0),

@@ -71,3 +71,76 @@ fn seed_bar_8_scene_force_and_unknown_keys() {
     let e = Scene::parse(&text, "bad.toml").unwrap_err().to_string();
     assert!(e.contains("centring"), "{e}");
 }
+
+/// `[sph]` errors point at `file:line:column` of the offending value (or of the `[sph]`
+/// table when a required key is missing), like the rest of the scene parser.
+#[test]
+fn sph_errors_are_located() {
+    let registry = deform_materials::registry();
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/clamped_bar_bend.toml");
+    let good = std::fs::read_to_string(p).unwrap();
+    let line_col = |text: &str, needle: &str| {
+        let at = text.find(needle).unwrap();
+        let before = &text[..at];
+        let line = before.matches('\n').count() + 1;
+        let col = before[before.rfind('\n').map_or(0, |i| i + 1)..]
+            .chars()
+            .count()
+            + 1;
+        (line, col)
+    };
+    let cases: [(&str, &str, &str, &str); 7] = [
+        // (replace, by, the value that must be pointed at, words of the message)
+        (
+            "spacing = 0.01",
+            "spacing = -0.01",
+            "-0.01",
+            "`sph.spacing` is -0.01",
+        ),
+        (
+            "centering = \"cell\"",
+            "centering = \"middle\"",
+            "\"middle\"",
+            "`sph.centering` is `middle`",
+        ),
+        (
+            "integrator = \"symplectic-euler\"",
+            "integrator = \"leapfrog\"",
+            "\"leapfrog\"",
+            "`sph.integrator` is `leapfrog`",
+        ),
+        (
+            "centering = \"cell\"",
+            "centering = \"cell\"\nhourglass = -1.0",
+            "-1.0",
+            "`sph.hourglass` is -1",
+        ),
+        (
+            "component = \"y\"",
+            "component = \"w\"",
+            "{ component",
+            "`sph.velocity_profile` is `w`",
+        ),
+        (
+            "min = [-1.0, -1.0, -1.0]\nmax = [0.0, 1.0, 1.0]",
+            "min = [-1.0, -1.0, -1.0]\nradius = 1.0",
+            "[[sph.fixed]]", // an entry of an array of tables: its header
+            "`sph.fixed.1` needs either min and max",
+        ),
+        // A missing key: the `[sph]` table's header.
+        ("spacing = 0.01\n", "", "[sph]", "`sph.spacing` is required"),
+    ];
+    for (from, to, at, words) in cases {
+        assert!(good.contains(from), "{from}");
+        let text = good.replacen(from, to, 1);
+        let scene = Scene::parse(&text, "bar.toml").unwrap_or_else(|e| panic!("{to}: {e}"));
+        let e = match deform_sph::scene::build(&scene, &registry) {
+            Ok(_) => panic!("{to}: accepted"),
+            Err(e) => e.to_string(),
+        };
+        let (line, col) = line_col(&text, at);
+        let want = format!("bar.toml:{line}:{col}: ");
+        assert!(e.starts_with(&want), "{to}: want {want} in: {e}");
+        assert!(e.contains(words), "{to}: want `{words}` in: {e}");
+    }
+}

@@ -26,6 +26,13 @@
 //! release_time = 1.0
 //! ```
 
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+use toml::Spanned;
+
+use super::error::Location;
+
 /// An axis-aligned box `min ≤ X ≤ max` (m) of the rest configuration, or a ball
 /// (`center`, `radius`, m) when those are given instead.
 #[derive(Clone, Debug, Default, PartialEq, serde::Deserialize)]
@@ -99,8 +106,10 @@ pub struct SphVelocityProfile {
 }
 
 /// Settings of the SPH solver (`[sph]` in a scene file). Unknown keys are errors.
+/// Deserialised through [`RawSphSection`] so that every key keeps its place in the file
+/// ([`SphSection::location`]).
 #[derive(Clone, Debug, Default, PartialEq, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "RawSphSection")]
 pub struct SphSection {
     /// `symplectic-euler` (alias `explicit`, default), `backward-euler`, `newmark`,
     /// `linearised` (the report's eq. 12: one Newton solve per step).
@@ -154,15 +163,199 @@ pub struct SphSection {
     /// Initial velocity profile (added to the bodies' velocities).
     pub velocity_profile: Option<SphVelocityProfile>,
     /// Fixed regions.
-    #[serde(default)]
     pub fixed: Vec<SphRegion>,
     /// Regions with prescribed motion.
-    #[serde(default)]
     pub prescribed: Vec<SphPrescribed>,
     /// Loads.
-    #[serde(default)]
     pub load: Vec<SphLoad>,
     /// Point files replacing the lattice of a body.
-    #[serde(default)]
     pub points: Vec<SphPoints>,
+    /// Byte span of each key's value in the scene text (`fixed.1`, `points.2`, … for the
+    /// entries of the arrays of tables, 1-based), set by the parser.
+    pub spans: BTreeMap<String, Range<usize>>,
+    /// `file:line:column` of each key's value (same keys as `spans`; `""` is the
+    /// `[sph]` table itself), set by [`SphSection::locate`].
+    pub locations: BTreeMap<String, Location>,
+}
+
+/// The `[sph]` table as read, each value with its byte span (private to the parser).
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+#[doc(hidden)]
+pub struct RawSphSection {
+    integrator: Option<Spanned<String>>,
+    kernel: Option<Spanned<String>>,
+    spacing: Option<Spanned<f64>>,
+    spacing_per_axis: Option<Spanned<[f64; 3]>>,
+    centering: Option<Spanned<String>>,
+    neighbour_rule: Option<Spanned<String>>,
+    support: Option<Spanned<f64>>,
+    support_radius: Option<Spanned<f64>>,
+    report_factor: Option<Spanned<f64>>,
+    report_h_factor: Option<Spanned<f64>>,
+    hourglass: Option<Spanned<f64>>,
+    damping: Option<Spanned<f64>>,
+    contact: Option<Spanned<String>>,
+    penalty_stiffness: Option<Spanned<f64>>,
+    newton_tolerance: Option<Spanned<f64>>,
+    newton_max_iterations: Option<Spanned<usize>>,
+    newton_strict: Option<Spanned<bool>>,
+    linear_solver: Option<Spanned<String>>,
+    cg_tolerance: Option<Spanned<f64>>,
+    line_search: Option<Spanned<bool>>,
+    reuse_factorisation: Option<Spanned<bool>>,
+    initial_deformation: Option<Spanned<[[f64; 3]; 3]>>,
+    initial_deformation_anchor: Option<Spanned<[f64; 3]>>,
+    velocity_profile: Option<Spanned<SphVelocityProfile>>,
+    #[serde(default)]
+    fixed: Vec<Spanned<SphRegion>>,
+    #[serde(default)]
+    prescribed: Vec<Spanned<SphPrescribed>>,
+    #[serde(default)]
+    load: Vec<Spanned<SphLoad>>,
+    #[serde(default)]
+    points: Vec<Spanned<SphPoints>>,
+}
+
+impl From<RawSphSection> for SphSection {
+    fn from(r: RawSphSection) -> Self {
+        let mut s = SphSection::default();
+        let mut spans = BTreeMap::new();
+        if let Some(v) = r.integrator {
+            spans.insert("integrator".to_string(), v.span());
+            s.integrator = Some(v.into_inner());
+        }
+        if let Some(v) = r.kernel {
+            spans.insert("kernel".to_string(), v.span());
+            s.kernel = Some(v.into_inner());
+        }
+        if let Some(v) = r.spacing {
+            spans.insert("spacing".to_string(), v.span());
+            s.spacing = Some(v.into_inner());
+        }
+        if let Some(v) = r.spacing_per_axis {
+            spans.insert("spacing_per_axis".to_string(), v.span());
+            s.spacing_per_axis = Some(v.into_inner());
+        }
+        if let Some(v) = r.centering {
+            spans.insert("centering".to_string(), v.span());
+            s.centering = Some(v.into_inner());
+        }
+        if let Some(v) = r.neighbour_rule {
+            spans.insert("neighbour_rule".to_string(), v.span());
+            s.neighbour_rule = Some(v.into_inner());
+        }
+        if let Some(v) = r.support {
+            spans.insert("support".to_string(), v.span());
+            s.support = Some(v.into_inner());
+        }
+        if let Some(v) = r.support_radius {
+            spans.insert("support_radius".to_string(), v.span());
+            s.support_radius = Some(v.into_inner());
+        }
+        if let Some(v) = r.report_factor {
+            spans.insert("report_factor".to_string(), v.span());
+            s.report_factor = Some(v.into_inner());
+        }
+        if let Some(v) = r.report_h_factor {
+            spans.insert("report_h_factor".to_string(), v.span());
+            s.report_h_factor = Some(v.into_inner());
+        }
+        if let Some(v) = r.hourglass {
+            spans.insert("hourglass".to_string(), v.span());
+            s.hourglass = Some(v.into_inner());
+        }
+        if let Some(v) = r.damping {
+            spans.insert("damping".to_string(), v.span());
+            s.damping = Some(v.into_inner());
+        }
+        if let Some(v) = r.contact {
+            spans.insert("contact".to_string(), v.span());
+            s.contact = Some(v.into_inner());
+        }
+        if let Some(v) = r.penalty_stiffness {
+            spans.insert("penalty_stiffness".to_string(), v.span());
+            s.penalty_stiffness = Some(v.into_inner());
+        }
+        if let Some(v) = r.newton_tolerance {
+            spans.insert("newton_tolerance".to_string(), v.span());
+            s.newton_tolerance = Some(v.into_inner());
+        }
+        if let Some(v) = r.newton_max_iterations {
+            spans.insert("newton_max_iterations".to_string(), v.span());
+            s.newton_max_iterations = Some(v.into_inner());
+        }
+        if let Some(v) = r.newton_strict {
+            spans.insert("newton_strict".to_string(), v.span());
+            s.newton_strict = Some(v.into_inner());
+        }
+        if let Some(v) = r.linear_solver {
+            spans.insert("linear_solver".to_string(), v.span());
+            s.linear_solver = Some(v.into_inner());
+        }
+        if let Some(v) = r.cg_tolerance {
+            spans.insert("cg_tolerance".to_string(), v.span());
+            s.cg_tolerance = Some(v.into_inner());
+        }
+        if let Some(v) = r.line_search {
+            spans.insert("line_search".to_string(), v.span());
+            s.line_search = Some(v.into_inner());
+        }
+        if let Some(v) = r.reuse_factorisation {
+            spans.insert("reuse_factorisation".to_string(), v.span());
+            s.reuse_factorisation = Some(v.into_inner());
+        }
+        if let Some(v) = r.initial_deformation {
+            spans.insert("initial_deformation".to_string(), v.span());
+            s.initial_deformation = Some(v.into_inner());
+        }
+        if let Some(v) = r.initial_deformation_anchor {
+            spans.insert("initial_deformation_anchor".to_string(), v.span());
+            s.initial_deformation_anchor = Some(v.into_inner());
+        }
+        if let Some(v) = r.velocity_profile {
+            spans.insert("velocity_profile".to_string(), v.span());
+            s.velocity_profile = Some(v.into_inner());
+        }
+        for (k, v) in r.fixed.into_iter().enumerate() {
+            spans.insert(format!("fixed.{}", k + 1), v.span());
+            s.fixed.push(v.into_inner());
+        }
+        for (k, v) in r.prescribed.into_iter().enumerate() {
+            spans.insert(format!("prescribed.{}", k + 1), v.span());
+            s.prescribed.push(v.into_inner());
+        }
+        for (k, v) in r.load.into_iter().enumerate() {
+            spans.insert(format!("load.{}", k + 1), v.span());
+            s.load.push(v.into_inner());
+        }
+        for (k, v) in r.points.into_iter().enumerate() {
+            spans.insert(format!("points.{}", k + 1), v.span());
+            s.points.push(v.into_inner());
+        }
+        s.spans = spans;
+        s
+    }
+}
+
+impl SphSection {
+    /// Turns the byte spans into `file:line:column` locations (`table` is the span of
+    /// the `[sph]` table itself, stored under the key `""`).
+    pub fn locate(&mut self, text: &str, origin: &str, table: Range<usize>) {
+        self.locations = self
+            .spans
+            .iter()
+            .map(|(k, r)| (k.clone(), Location::from_offset(origin, text, r.start)))
+            .collect();
+        self.locations.insert(
+            String::new(),
+            Location::from_offset(origin, text, table.start),
+        );
+    }
+
+    /// Where `key` (e.g. `"hourglass"`, `"fixed.2"`) is in the scene file; the `[sph]`
+    /// table's place when the key is absent; `None` for a section not read from a file.
+    pub fn location(&self, key: &str) -> Option<&Location> {
+        self.locations.get(key).or_else(|| self.locations.get(""))
+    }
 }

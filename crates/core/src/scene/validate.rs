@@ -135,7 +135,11 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
         }
         None => None,
     };
-    let sph = raw.sph.as_ref().map(|s| s.get_ref().clone());
+    let sph = raw.sph.as_ref().map(|s| {
+        let mut section = s.get_ref().clone();
+        section.locate(text, origin, s.span());
+        section
+    });
 
     // Materials.
     let scene_dir = Path::new(origin).parent().unwrap_or(Path::new(""));
