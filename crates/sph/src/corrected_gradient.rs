@@ -13,12 +13,79 @@
 //!
 //! F_i is linear in the positions: ∂F_i/∂x_j = (·) ⊗ b_ij for j a neighbour and
 //! ∂F_i/∂x_i = −(·) ⊗ c_i, which is all the force and Hessian assembly need.
+//!
+//! ## Second order ([`GradientOrder::Quadratic`])
+//!
+//! The first-order gradient is exact for affine fields only. Near a free surface the
+//! stencil is one-sided, and for a quadratic field (bending: u_y = κ x²/2, u_x = −κ x y)
+//! it returns the gradient at the stencil's centroid instead of at the particle: the
+//! surface strain of a bent beam comes out 37 / 19 / 12 / 9 % low at 2 / 3 / 4 / 5
+//! particles across (`examples/bending_diagnostics.rs`), so beams bend far too easily.
+//! The quadratic variant is the weighted least-squares Taylor fit of the moving-least-
+//! squares literature (Lancaster & Salkauskas 1981; in SPH form the second-order
+//! "modified SPH" of Zhang & Batra 2004, Comput. Mech. 34, and Dilts 1999): per
+//! particle, with weights ω_j = V_j W_ij, linear monomials p₁(X) = X and quadratic
+//! ones p₂(X) = (ξ², η², ζ², ξη, ηζ, ξζ),
+//!
+//! min Σ_j ω_j |u_j − u_i − a·p₁(X_ij) − c·p₂(X_ij)|²,
+//!
+//! whose normal equations [[A, B], [Bᵀ, C]] (A = Σ ω p₁p₁ᵀ, B = Σ ω p₁p₂ᵀ, C = Σ ω p₂p₂ᵀ)
+//! are solved through the Schur complement S = C − Bᵀ A⁻¹ B:
+//! c = S⁺ Σ_j ω_j (p₂ − Bᵀ A⁻¹ p₁)(u_j − u_i), a = A⁻¹ (Σ_j ω_j p₁ (u_j − u_i) − B c).
+//! Hence b_ij = ω_j A⁻¹ (p₁ − B e'_ij), e'_ij = S⁺ (p₂ − Bᵀ A⁻¹ p₁) (the quadratic
+//! weights e_ij = ω_j e'_ij are kept for the hourglass residual). S⁺ is a pseudo-inverse
+//! that drops the directions a stencil cannot resolve (a beam two particles thick has
+//! only two levels across: η² is not separable from η there); because the linear part
+//! is eliminated first, affine fields stay exact whatever S⁺ drops (Σ_j X_ij ⊗ b_ij = I),
+//! and every resolvable quadratic field is differentiated exactly
+//! (Σ_j p₂(X_ij) ⊗ b_ij = 0). F_i is still linear in x with the same b_ij, c_i, so the
+//! energy, forces and Hessians are unchanged in form. A stencil needs three levels along
+//! an axis to fit its square: near a surface the cubic spline's support must exceed two
+//! spacings (W vanishes at r = h), hence the default support of 2.5 spacings with this
+//! order.
 
 use deform_core::{Mat3, Vec3};
+use nalgebra::{SMatrix, SVector};
 
 use crate::error::SphError;
 use crate::kernel::KernelKind;
 use crate::neighbours::NeighbourLists;
+
+/// Consistency order of the corrected gradient.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GradientOrder {
+    /// Bonet & Lok 1999: exact for affine fields (the default).
+    #[default]
+    Linear,
+    /// Weighted least-squares Taylor fit with quadratic terms (Zhang & Batra 2004's
+    /// second-order MSPH, in MLS form): exact for every quadratic field the stencil
+    /// resolves.
+    Quadratic,
+}
+
+impl GradientOrder {
+    /// Scene name: `linear` or `quadratic`.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "linear" | "first-order" => Some(Self::Linear),
+            "quadratic" | "second-order" => Some(Self::Quadratic),
+            _ => None,
+        }
+    }
+}
+
+/// Quadratic monomials (ξ², η², ζ², ξη, ηζ, ξζ) of a rest offset, m².
+#[inline]
+pub fn quadratic_monomials(x: &Vec3<f64>) -> SVector<f64, 6> {
+    SVector::<f64, 6>::from([
+        x.x * x.x,
+        x.y * x.y,
+        x.z * x.z,
+        x.x * x.y,
+        x.y * x.z,
+        x.x * x.z,
+    ])
+}
 
 /// The constant part of the discretisation, per pair and per particle.
 #[derive(Clone, Debug, Default)]
@@ -31,6 +98,12 @@ pub struct CorrectedGradients {
     pub w: Vec<f64>,
     /// c_i = Σ_j b_ij per particle, 1/m.
     pub c: Vec<Vec3<f64>>,
+    /// Quadratic order only (empty otherwise): the weights e_ij of the quadratic Taylor
+    /// coefficients per pair (½ ∂²u/∂X² ≈ Σ_j (u_j − u_i) e_ij in the order of
+    /// [`quadratic_monomials`]), 1/m².
+    pub e: Vec<SVector<f64, 6>>,
+    /// Quadratic order only: Σ_j e_ij per particle, 1/m².
+    pub ce: Vec<SVector<f64, 6>>,
 }
 
 impl CorrectedGradients {
@@ -41,6 +114,20 @@ impl CorrectedGradients {
         nl: &NeighbourLists,
         kernel: KernelKind,
     ) -> Result<Self, SphError> {
+        Self::build_with_order(x0, vol, nl, kernel, GradientOrder::Linear)
+    }
+
+    /// Builds b, c (and e, ce for [`GradientOrder::Quadratic`]).
+    pub fn build_with_order(
+        x0: &[Vec3<f64>],
+        vol: &[f64],
+        nl: &NeighbourLists,
+        kernel: KernelKind,
+        order: GradientOrder,
+    ) -> Result<Self, SphError> {
+        if order == GradientOrder::Quadratic {
+            return Self::build_quadratic(x0, vol, nl, kernel);
+        }
         let n = x0.len();
         let np = nl.index.len();
         let mut out = CorrectedGradients {
@@ -48,6 +135,8 @@ impl CorrectedGradients {
             xr: vec![Vec3::zeros(); np],
             w: vec![0.0; np],
             c: vec![Vec3::zeros(); n],
+            e: Vec::new(),
+            ce: Vec::new(),
         };
         for i in 0..n {
             let h = nl.radius[i];
@@ -86,6 +175,97 @@ impl CorrectedGradients {
             out.c[i] = c;
         }
         Ok(out)
+    }
+
+    /// The second-order weights (see the module docs).
+    fn build_quadratic(
+        x0: &[Vec3<f64>],
+        vol: &[f64],
+        nl: &NeighbourLists,
+        kernel: KernelKind,
+    ) -> Result<Self, SphError> {
+        let n = x0.len();
+        let np = nl.index.len();
+        let mut out = CorrectedGradients {
+            b: vec![Vec3::zeros(); np],
+            xr: vec![Vec3::zeros(); np],
+            w: vec![0.0; np],
+            c: vec![Vec3::zeros(); n],
+            e: vec![SVector::zeros(); np],
+            ce: vec![SVector::zeros(); n],
+        };
+        for i in 0..n {
+            let h = nl.radius[i];
+            // Work in offsets scaled by the kernel radius (conditioning).
+            let inv = 1.0 / h;
+            let mut a = Mat3::zeros();
+            let mut bm = SMatrix::<f64, 3, 6>::zeros();
+            let mut cm = SMatrix::<f64, 6, 6>::zeros();
+            let mut wsum = 0.0;
+            for p in nl.pairs(i) {
+                let j = nl.index[p] as usize;
+                let xij = x0[j] - x0[i];
+                let r = xij.norm();
+                out.xr[p] = xij;
+                out.w[p] = kernel.w(r, h);
+                let om = vol[j] * out.w[p];
+                wsum += om;
+                let p1 = xij * inv;
+                let p2 = quadratic_monomials(&p1);
+                a += p1 * p1.transpose() * om;
+                bm += p1 * p2.transpose() * om;
+                cm += p2 * p2.transpose() * om;
+            }
+            let degenerate = || SphError::DegenerateNeighbourhood {
+                particle: i,
+                position: [x0[i].x, x0[i].y, x0[i].z],
+                neighbours: nl.of(i).len(),
+            };
+            let scale = a.norm();
+            let ainv = a.try_inverse().ok_or_else(degenerate)?;
+            if !(scale > 0.0 && wsum > 0.0) || ainv.norm() * scale > 1e8 {
+                return Err(degenerate());
+            }
+            // Schur complement and its truncated pseudo-inverse.
+            let ab = ainv * bm; // 3×6
+            let schur = cm - bm.transpose() * ab;
+            let schur = (schur + schur.transpose()) * 0.5;
+            let eig = schur.symmetric_eigen();
+            let top = eig.eigenvalues.iter().fold(0.0f64, |m, &v| m.max(v.abs()));
+            let mut sinv = SMatrix::<f64, 6, 6>::zeros();
+            for k in 0..6 {
+                let lam = eig.eigenvalues[k];
+                if lam > 1e-6 * top && lam > 0.0 {
+                    let v = eig.eigenvectors.column(k);
+                    sinv += v * v.transpose() / lam;
+                }
+            }
+            let mut c = Vec3::zeros();
+            let mut ce = SVector::<f64, 6>::zeros();
+            for p in nl.pairs(i) {
+                let j = nl.index[p] as usize;
+                let om = vol[j] * out.w[p];
+                let p1 = out.xr[p] * inv;
+                let p2 = quadratic_monomials(&p1);
+                let ep = sinv * (p2 - ab.transpose() * p1) * om;
+                let b = (ainv * p1 * om - ab * ep) * inv;
+                // Back to unscaled monomials: c_scaled · p₂(X/h) = (c_scaled / h²) · p₂(X).
+                let e = ep * (inv * inv);
+                out.b[p] = b;
+                out.e[p] = e;
+                c += b;
+                ce += e;
+            }
+            out.c[i] = c;
+            out.ce[i] = ce;
+        }
+        Ok(out)
+    }
+
+    /// Whether the quadratic weights are present.
+    #[inline]
+    pub fn quadratic(&self) -> bool {
+        !self.e.is_empty()
     }
 
     /// F_i = Σ_j (x_j − x_i) ⊗ b_ij.

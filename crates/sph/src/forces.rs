@@ -17,8 +17,10 @@ use std::sync::Arc;
 use deform_core::{Mat3, Material, PlasticState, Vec3};
 use rayon::prelude::*;
 
-use crate::corrected_gradient::CorrectedGradients;
-use crate::kugelstadt2021_hourglass::error_vector;
+use nalgebra::SMatrix;
+
+use crate::corrected_gradient::{quadratic_monomials, CorrectedGradients};
+use crate::kugelstadt2021_hourglass::{error_vector, error_vector_quadratic};
 use crate::neighbours::NeighbourLists;
 
 const CHUNK: usize = 256;
@@ -43,8 +45,12 @@ pub struct Group {
 pub struct Model {
     /// Rest positions, m.
     pub x0: Vec<Vec3<f64>>,
-    /// Rest volumes, m³.
+    /// Rest volumes, m³ (mass lumping, gradient weights, load shares).
     pub vol: Vec<f64>,
+    /// Quadrature weights of the elastic energy E = Σ_i quad_i Ψ(F_i), m³ (the volumes
+    /// unless [`crate::solver::SphParams::quadrature`] corrects them or fixed particles
+    /// are left out of the energy).
+    pub quad: Vec<f64>,
     /// Masses, kg.
     pub mass: Vec<f64>,
     /// Neighbour lists.
@@ -72,6 +78,11 @@ pub struct Fields {
     pub s: Vec<Mat3<f64>>,
     /// Internal force, N.
     pub force: Vec<Vec3<f64>>,
+    /// Quadratic gradient with hourglass control only: H_i = Σ_j (x_j − x_i) ⊗ e_ij,
+    /// the quadratic Taylor coefficients of the motion (1/m).
+    pub hq: Vec<SMatrix<f64, 3, 6>>,
+    /// Quadratic gradient with hourglass control only: Q2_i = Σ_j h_ij ⊗ p₂(X_ij), N m.
+    pub s2: Vec<SMatrix<f64, 3, 6>>,
 }
 
 impl Fields {
@@ -83,6 +94,8 @@ impl Fields {
             p: vec![Mat3::zeros(); n],
             s: vec![Mat3::zeros(); n],
             force: vec![Vec3::zeros(); n],
+            hq: Vec::new(),
+            s2: Vec::new(),
         }
     }
 }
@@ -107,10 +120,35 @@ impl Model {
         self.x0.is_empty()
     }
 
-    /// Pass 1: F, Fe and (without the hourglass part) nothing else.
+    /// Whether the hourglass residual includes the quadratic Taylor term.
+    #[inline]
+    fn hg_quadratic(&self) -> bool {
+        self.hg_on && self.cg.quadratic()
+    }
+
+    /// Pass 1: F, Fe (and H for the quadratic hourglass residual).
     pub fn deformation(&self, x: &[Vec3<f64>], plastic: Option<&Plastic>, fields: &mut Fields) {
         let nl = &self.nl;
         let cg = &self.cg;
+        if self.hg_quadratic() {
+            let n = self.len();
+            fields.hq.resize(n, SMatrix::zeros());
+            fields.s2.resize(n, SMatrix::zeros());
+            fields
+                .hq
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(CHUNK)
+                .for_each(|(i, hq)| {
+                    let xi = x[i];
+                    let mut h = SMatrix::<f64, 3, 6>::zeros();
+                    for p in nl.pairs(i) {
+                        let j = nl.index[p] as usize;
+                        h += (x[j] - xi) * cg.e[p].transpose();
+                    }
+                    *hq = h;
+                });
+        }
         fields
             .f
             .par_iter_mut()
@@ -165,11 +203,15 @@ impl Model {
                 .zip(fields.p[r].par_chunks_mut(CHUNK))
                 .for_each(|(fe, p)| mat.first_piola_batch(fe, p));
         }
+        if self.hg_quadratic() {
+            self.forces_quadratic_hourglass(x, plastic, fields);
+            return;
+        }
         let nl = &self.nl;
         let cg = &self.cg;
         let hg = &self.hg;
         let hg_on = self.hg_on;
-        let vol = &self.vol;
+        let vol = &self.quad;
         let f = &fields.f;
         let p = &fields.p;
         fields
@@ -220,6 +262,68 @@ impl Model {
             });
     }
 
+    /// [`Model::forces`] after the stress batch, with the quadratic hourglass residual
+    /// ε_ij = F_i X_ij + H_i p₂(X_ij) − x_ij (it vanishes on every quadratic motion the
+    /// stencil resolves, so real bending is not penalised).
+    fn forces_quadratic_hourglass(
+        &self,
+        x: &[Vec3<f64>],
+        plastic: Option<&Plastic>,
+        fields: &mut Fields,
+    ) {
+        let nl = &self.nl;
+        let cg = &self.cg;
+        let hg = &self.hg;
+        let vol = &self.quad;
+        let f = &fields.f;
+        let hq = &fields.hq;
+        let p = &fields.p;
+        fields
+            .s
+            .par_iter_mut()
+            .zip(fields.s2.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (s, s2))| {
+                let mut si = p[i] * vol[i];
+                if let Some(pl) = plastic {
+                    si *= pl.fp_inv[i].transpose();
+                }
+                let mut q2 = SMatrix::<f64, 3, 6>::zeros();
+                let xi = x[i];
+                for q in nl.pairs(i) {
+                    let j = nl.index[q] as usize;
+                    let h = error_vector_quadratic(&f[i], &hq[i], &cg.xr[q], &xi, &x[j]) * hg[q];
+                    si += h * cg.xr[q].transpose();
+                    q2 += h * quadratic_monomials(&cg.xr[q]).transpose();
+                }
+                *s = si;
+                *s2 = q2;
+            });
+        let s = &fields.s;
+        let s2 = &fields.s2;
+        fields
+            .force
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(k, out)| {
+                let mut grad = -(s[k] * cg.c[k]) - s2[k] * cg.ce[k];
+                for e in nl.tr_start[k]..nl.tr_start[k + 1] {
+                    let q = nl.tr_pair[e] as usize;
+                    let i = nl.tr_owner[e] as usize;
+                    grad += s[i] * cg.b[q] + s2[i] * cg.e[q];
+                    grad -= error_vector_quadratic(&f[i], &hq[i], &cg.xr[q], &x[i], &x[k]) * hg[q];
+                }
+                let xk = x[k];
+                for q in nl.pairs(k) {
+                    let j = nl.index[q] as usize;
+                    grad += error_vector_quadratic(&f[k], &hq[k], &cg.xr[q], &xk, &x[j]) * hg[q];
+                }
+                *out = -grad;
+            });
+    }
+
     /// Elastic energy Σ V_i Ψ(Fe_i) and hourglass energy, J, from the F, Fe in `fields`.
     pub fn energy(&self, x: &[Vec3<f64>], fields: &Fields) -> (f64, f64) {
         let mut elastic = 0.0;
@@ -232,7 +336,7 @@ impl Model {
                 .energy_density_batch(&fields.fe[r.clone()], &mut psi);
             elastic += psi
                 .iter()
-                .zip(&self.vol[r])
+                .zip(&self.quad[r])
                 .map(|(a, v)| a * v)
                 .sum::<f64>();
         }
@@ -243,10 +347,18 @@ impl Model {
                     let mut e = 0.0;
                     for q in self.nl.pairs(i) {
                         let j = self.nl.index[q] as usize;
-                        e += 0.5
-                            * self.hg[q]
-                            * error_vector(&fields.f[i], &self.cg.xr[q], &x[i], &x[j])
-                                .norm_squared();
+                        let eps = if self.cg.quadratic() {
+                            error_vector_quadratic(
+                                &fields.f[i],
+                                &fields.hq[i],
+                                &self.cg.xr[q],
+                                &x[i],
+                                &x[j],
+                            )
+                        } else {
+                            error_vector(&fields.f[i], &self.cg.xr[q], &x[i], &x[j])
+                        };
+                        e += 0.5 * self.hg[q] * eps.norm_squared();
                     }
                     e
                 })

@@ -38,6 +38,7 @@ use deform_core::solver::StepError;
 use deform_core::{Mat3, Vec3};
 
 use crate::boundary::Contact;
+use crate::corrected_gradient::quadratic_monomials;
 use crate::error::SphError;
 use crate::forces::Model;
 use crate::solver::{Integrator, Kinematic, SphSolver};
@@ -285,6 +286,15 @@ impl ImplicitState {
                         let xr = model.cg.xr[m];
                         let (_, d) = member(model, i, t);
                         let mut s = d.dot(&xr);
+                        if model.cg.quadratic() {
+                            // ε_im also holds H_i p₂(X_im) (second-order residual).
+                            let e = if t == 0 {
+                                -model.cg.ce[i]
+                            } else {
+                                model.cg.e[nl.start[i] + t - 1]
+                            };
+                            s += e.dot(&quadratic_monomials(&xr));
+                        }
                         if t == 0 {
                             s += 1.0;
                         }
@@ -445,7 +455,7 @@ impl ImplicitState {
             {
                 let i = i as usize;
                 let c = &tangents[i];
-                let vi = model.vol[i];
+                let vi = model.quad[i];
                 let fpt = fp_inv.map(|f| f[i].transpose());
                 let eff = |d: Vec3<f64>| match fpt {
                     Some(m) => m * d,
@@ -916,10 +926,19 @@ mod tests {
             )
             .unwrap();
         let set = ParticleSet::lattice([0.0; 3], [0.3, 0.2, 0.2], 0.1, Centering::Node).unwrap();
-        for hg in [0.0, 0.7] {
+        use crate::corrected_gradient::GradientOrder::{Linear, Quadratic};
+        use crate::solver::Support;
+        for (hg, gradient, sup) in [
+            (0.0, Linear, 2.0),
+            (0.7, Linear, 2.0),
+            (0.0, Quadratic, 2.5),
+            (0.7, Quadratic, 2.5),
+        ] {
             let params = SphParams {
                 integrator: Integrator::BackwardEuler,
                 hourglass: hg,
+                gradient,
+                support: Support::Spacings(sup),
                 ..Default::default()
             };
             let body = BodySpec {
@@ -950,7 +969,11 @@ mod tests {
             s.set_positions(&x).unwrap();
             let mut st = s.implicit.take().unwrap();
             for i in 0..x.len() {
-                st.tangents[i] = project_psd(&s.model.groups[0].material.tangent(&s.fields.fe[i]));
+                // The exact tangent (not the SPD projection Newton uses): the assembly is
+                // linear in the tangents, and the second-order gradient's noisier surface
+                // F can leave a particle where the projection clips an eigenvalue.
+                let t = s.model.groups[0].material.tangent(&s.fields.fe[i]);
+                st.tangents[i] = (t + t.transpose()) * 0.5;
             }
             st.assemble(&s.model, None, 0.0);
             let n = 3 * x.len();
@@ -976,6 +999,8 @@ mod tests {
                     }],
                     SphParams {
                         hourglass: hg,
+                        gradient,
+                        support: Support::Spacings(sup),
                         ..Default::default()
                     },
                     Boundary::default(),

@@ -74,3 +74,20 @@ pub fn error_vector(
 ) -> Vec3<f64> {
     f_i * xr - (xj - xi)
 }
+
+/// The second-order residual ε_ij = F_i X_ij + H_i p₂(X_ij) − x_ij (H_i the quadratic
+/// Taylor coefficients of [`crate::corrected_gradient::GradientOrder::Quadratic`]): the
+/// part of the motion of i's stencil that its quadratic fit does not see. It vanishes
+/// on every quadratic motion the stencil resolves (bending included), so the control
+/// stiffens only the zero-energy patterns and not real bending, unlike the first-order
+/// ε, which charges the curvature of a bent beam.
+#[inline]
+pub fn error_vector_quadratic(
+    f_i: &deform_core::Mat3<f64>,
+    h_i: &nalgebra::SMatrix<f64, 3, 6>,
+    xr: &Vec3<f64>,
+    xi: &Vec3<f64>,
+    xj: &Vec3<f64>,
+) -> Vec3<f64> {
+    f_i * xr + h_i * crate::corrected_gradient::quadratic_monomials(xr) - (xj - xi)
+}

@@ -27,6 +27,9 @@ pub struct ParticleSet {
     pub position: Vec<Vec3<f64>>,
     /// Rest volumes, m³.
     pub volume: Vec<f64>,
+    /// Quadrature weights of the elastic energy, m³ (empty: the volumes). Set by
+    /// [`ParticleSet::lattice_corrected`].
+    pub quadrature: Vec<f64>,
 }
 
 impl ParticleSet {
@@ -58,6 +61,45 @@ impl ParticleSet {
         spacing3: [f64; 3],
         centering: Centering,
     ) -> Result<Self, SphError> {
+        Self::lattice_general(lo, hi, spacing3, [centering; 3], false)
+    }
+
+    /// [`ParticleSet::lattice_per_axis`] with energy quadrature weights corrected at the
+    /// faces of the box (see [`ParticleSet::lattice_general`]).
+    pub fn lattice_corrected(
+        lo: [f64; 3],
+        hi: [f64; 3],
+        spacing3: [f64; 3],
+        centering: Centering,
+    ) -> Result<Self, SphError> {
+        Self::lattice_general(lo, hi, spacing3, [centering; 3], true)
+    }
+
+    /// A lattice with a spacing (m) and a centring per axis (e.g. node-centred along a
+    /// beam, so that a layer lies on the clamped face, and cell-centred across it).
+    ///
+    /// With `corrected`, the elastic energy gets its own quadrature weights
+    /// ([`ParticleSet::quadrature`]): per axis, the two outermost layers on each side get
+    /// weights s(1 + a) and s(1 − a) (times the plain weight's layout, a from the closed
+    /// form below) so that the 1D rule integrates 1, y, y² and (by symmetry) y³ over the
+    /// box exactly; the 3D weights are their products (exact for every polynomial of
+    /// degree ≤ 3 per axis). The volumes (mass lumping, gradient weights) stay those of
+    /// the plain lattice.
+    ///
+    /// Why: a bent beam's energy density is quadratic across the section. The plain
+    /// cell-centred (midpoint) rule gives Σ V y² = I (1 − 1/n²) at n particles across
+    /// (−25 / −11 / −6 / −4 % at 2 / 3 / 4 / 5) and the node-centred (trapezoidal) one
+    /// I (1 + 2/n²) (n cells), i.e. beams too soft or too stiff by that much. Cell-centred:
+    /// a = n / (24 (n − 2)); node-centred (n cells, n + 1 points): a = −n / (12 (n − 1)),
+    /// which is Simpson's rule at n = 2. Axes with fewer than three points keep the plain
+    /// rule (no three-point correction exists there).
+    pub fn lattice_general(
+        lo: [f64; 3],
+        hi: [f64; 3],
+        spacing3: [f64; 3],
+        centering3: [Centering; 3],
+        corrected: bool,
+    ) -> Result<Self, SphError> {
         for spacing in spacing3 {
             if !(spacing.is_finite() && spacing > 0.0) {
                 return Err(SphError::Invalid {
@@ -66,7 +108,8 @@ impl ParticleSet {
                 });
             }
         }
-        let mut axes: Vec<Vec<(f64, f64)>> = Vec::new();
+        // Per axis: (coordinate, plain weight, quadrature weight).
+        let mut axes: Vec<Vec<(f64, f64, f64)>> = Vec::new();
         for d in 0..3 {
             let spacing = spacing3[d];
             let len = hi[d] - lo[d];
@@ -84,25 +127,40 @@ impl ParticleSet {
                 });
             }
             let s = len / cells as f64;
-            let pts = match centering {
+            let mut pts: Vec<(f64, f64, f64)> = match centering3[d] {
                 Centering::Node => (0..=cells)
                     .map(|i| {
                         let w = if i == 0 || i == cells { 0.5 * s } else { s };
-                        (lo[d] + i as f64 * s, w)
+                        (lo[d] + i as f64 * s, w, w)
                     })
                     .collect(),
                 Centering::Cell => (0..cells)
-                    .map(|i| (lo[d] + (i as f64 + 0.5) * s, s))
+                    .map(|i| (lo[d] + (i as f64 + 0.5) * s, s, s))
                     .collect(),
             };
+            let m = pts.len();
+            if corrected && m >= 3 {
+                let mid = 0.5 * (lo[d] + hi[d]);
+                let exact = 2.0 * (0.5 * len).powi(3) / 3.0;
+                let have: f64 = pts.iter().map(|p| p.2 * (p.0 - mid).powi(2)).sum();
+                let (y0, y1) = (pts[0].0 - mid, pts[1].0 - mid);
+                let a = (exact - have) / (2.0 * s * (y0 * y0 - y1 * y1));
+                pts[0].2 += s * a;
+                pts[m - 1].2 += s * a;
+                pts[1].2 -= s * a;
+                pts[m - 2].2 -= s * a;
+            }
             axes.push(pts);
         }
         let mut set = ParticleSet::default();
-        for &(x, wx) in &axes[0] {
-            for &(y, wy) in &axes[1] {
-                for &(z, wz) in &axes[2] {
+        for &(x, wx, qx) in &axes[0] {
+            for &(y, wy, qy) in &axes[1] {
+                for &(z, wz, qz) in &axes[2] {
                     set.position.push(Vec3::new(x, y, z));
                     set.volume.push(wx * wy * wz);
+                    if corrected {
+                        set.quadrature.push(qx * qy * qz);
+                    }
                 }
             }
         }
@@ -166,7 +224,11 @@ impl ParticleSet {
             let s = v / volume.iter().sum::<f64>();
             volume.iter_mut().for_each(|x| *x *= s);
         }
-        Ok(Self { position, volume })
+        Ok(Self {
+            position,
+            volume,
+            quadrature: Vec::new(),
+        })
     }
 
     /// Appends another set.

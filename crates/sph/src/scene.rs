@@ -10,6 +10,7 @@ use deform_core::scene::{self, Scene, Shape, SphSection};
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
+use crate::corrected_gradient::GradientOrder;
 use crate::error::SphError;
 use crate::implicit::LinearSolver;
 use crate::kernel::KernelKind;
@@ -217,18 +218,33 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     if let Some(b) = s.reuse_factorisation {
         p.newton.reuse_factor = b;
     }
+    if let Some(g) = &s.gradient {
+        p.gradient = GradientOrder::from_name(g).ok_or_else(|| {
+            bad(
+                s,
+                "gradient",
+                format!("is `{g}`; expected \"linear\" or \"quadratic\""),
+            )
+        })?;
+    }
+    if let Some(b) = s.fixed_energy {
+        p.fixed_energy = b;
+    }
     Ok(p)
 }
 
 fn lattice_in_shape(
     shape: &Shape,
     spacing: [f64; 3],
-    centering: Centering,
+    centering: [Centering; 3],
+    corrected: bool,
 ) -> Result<ParticleSet, SphError> {
     let (lo, hi) = shape
         .bounding_box()
         .ok_or_else(|| SphError::Scene("a body shape must be bounded".into()))?;
-    let set = ParticleSet::lattice_per_axis(lo, hi, spacing, centering)?;
+    // The face correction of the quadrature is only defined for a box.
+    let corrected = corrected && matches!(shape, Shape::Box { .. });
+    let set = ParticleSet::lattice_general(lo, hi, spacing, centering, corrected)?;
     if matches!(shape, Shape::Box { .. }) {
         return Ok(set);
     }
@@ -321,14 +337,39 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
     let materials = scene
         .resolve_materials::<f64>(registry)
         .map_err(|e| SphError::Scene(e.to_string()))?;
-    let centering = match s.centering.as_deref() {
-        None | Some("node") => Centering::Node,
-        Some("cell") => Centering::Cell,
-        Some(c) => {
+    let parse_centering = |c: &str, key: &str| match c {
+        "node" => Ok(Centering::Node),
+        "cell" => Ok(Centering::Cell),
+        _ => Err(bad(
+            s,
+            key,
+            format!("is `{c}`; expected \"node\" or \"cell\""),
+        )),
+    };
+    let centering = match (&s.centering, &s.centering_per_axis) {
+        (Some(_), Some(_)) => {
             return Err(bad(
                 s,
-                "centering",
-                format!("is `{c}`; expected \"node\" or \"cell\""),
+                "centering_per_axis",
+                "and `sph.centering` are exclusive",
+            ))
+        }
+        (Some(c), None) => [parse_centering(c, "centering")?; 3],
+        (None, Some(c)) => [
+            parse_centering(&c[0], "centering_per_axis")?,
+            parse_centering(&c[1], "centering_per_axis")?,
+            parse_centering(&c[2], "centering_per_axis")?,
+        ],
+        (None, None) => [Centering::Node; 3],
+    };
+    let corrected = match s.quadrature.as_deref() {
+        None | Some("volume") => false,
+        Some("corrected") => true,
+        Some(q) => {
+            return Err(bad(
+                s,
+                "quadrature",
+                format!("is `{q}`; expected \"volume\" or \"corrected\""),
             ))
         }
     };
@@ -378,7 +419,7 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
                         ))
                     }
                 };
-                lattice_in_shape(&b.shape, h, centering)?
+                lattice_in_shape(&b.shape, h, centering, corrected)?
             }
         };
         let m = &scene.materials[b.material];

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use deform_core::collider::Collider;
 
 use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
-use crate::corrected_gradient::CorrectedGradients;
+use crate::corrected_gradient::{CorrectedGradients, GradientOrder};
 use crate::error::SphError;
 use crate::forces::{Fields, Group, Model, Plastic};
 use crate::implicit::{ImplicitState, NewtonParams, NewtonStats};
@@ -110,6 +110,14 @@ pub struct SphParams {
     pub contact: Contact,
     /// Penalty stiffness per particle, N/m (0: 10 × P-wave modulus × spacing).
     pub penalty_stiffness: f64,
+    /// Consistency of the corrected gradient (default linear; quadratic needs a support
+    /// above two spacings, 2.5 recommended, see [`crate::corrected_gradient`]).
+    pub gradient: GradientOrder,
+    /// Whether fixed particles carry elastic energy (default true). False: the fixed
+    /// particles only impose the displacement through the free particles' stencils and
+    /// the energy integrates over the free material alone, so the clamp plane is where
+    /// the free lattice cells begin (a clamp layer behind x = 0 then clamps at x = 0).
+    pub fixed_energy: bool,
 }
 
 impl Default for SphParams {
@@ -125,6 +133,8 @@ impl Default for SphParams {
             newton: NewtonParams::default(),
             contact: Contact::Projection,
             penalty_stiffness: 0.0,
+            gradient: GradientOrder::Linear,
+            fixed_energy: true,
         }
     }
 }
@@ -247,6 +257,7 @@ impl SphSolver {
         }
         let mut x0 = Vec::new();
         let mut vol = Vec::new();
+        let mut quad = Vec::new();
         let mut mass = Vec::new();
         let mut groups = Vec::new();
         let mut modulus = Vec::new();
@@ -267,6 +278,11 @@ impl SphSolver {
             let start = x0.len();
             x0.extend_from_slice(&b.particles.position);
             vol.extend_from_slice(&b.particles.volume);
+            if b.particles.quadrature.len() == b.particles.len() {
+                quad.extend_from_slice(&b.particles.quadrature);
+            } else {
+                quad.extend_from_slice(&b.particles.volume);
+            }
             mass.extend(b.particles.volume.iter().map(|v| v * b.density));
             let m = b.material.p_wave_modulus();
             modulus.extend(std::iter::repeat_n(m, b.particles.len()));
@@ -301,12 +317,14 @@ impl SphSolver {
             }
         };
         let nl = NeighbourLists::build(&x0, rule);
-        let cg = CorrectedGradients::build(&x0, &vol, &nl, params.kernel)?;
+        let cg =
+            CorrectedGradients::build_with_order(&x0, &vol, &nl, params.kernel, params.gradient)?;
         let hg = pair_weights(&nl, &cg, &vol, &modulus, params.hourglass);
         let hg_on = params.hourglass > 0.0;
-        let model = Model {
+        let mut model = Model {
             x0: x0.clone(),
             vol,
+            quad,
             mass,
             nl,
             cg,
@@ -326,6 +344,16 @@ impl SphSolver {
             }
             for i in sel {
                 kin[i] = Kinematic::Fixed;
+            }
+        }
+        if !params.fixed_energy {
+            for i in 0..n {
+                if kin[i] == Kinematic::Fixed {
+                    model.quad[i] = 0.0;
+                    for p in model.nl.pairs(i) {
+                        model.hg[p] = 0.0;
+                    }
+                }
             }
         }
         for (k, p) in boundary.prescribed.iter().enumerate() {
@@ -458,6 +486,11 @@ impl SphSolver {
     /// Rest positions, m.
     pub fn rest_positions(&self) -> &[Vec3<f64>] {
         &self.model.x0
+    }
+
+    /// Quadrature weights of the elastic energy, m³ (the volumes unless corrected).
+    pub fn quadrature_weights(&self) -> &[f64] {
+        &self.model.quad
     }
 
     /// Rest volumes, m³.

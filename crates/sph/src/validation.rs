@@ -8,6 +8,7 @@ use deform_core::solver::Solver;
 use deform_core::Material;
 
 use crate::boundary::{Probe, Region};
+use crate::corrected_gradient::GradientOrder;
 use crate::error::SphError;
 use crate::particles::{Centering, ParticleSet};
 use crate::solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, Support};
@@ -219,16 +220,102 @@ pub fn bar4000(
     ))
 }
 
+/// How a beam is discretised in [`clamped_bar`] and [`cantilever_static`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamSetup {
+    /// Consistency of the corrected gradient.
+    pub gradient: GradientOrder,
+    /// Support radius in spacings.
+    pub support: f64,
+    /// Face-corrected energy quadrature ([`ParticleSet::lattice_corrected`]).
+    pub corrected_quadrature: bool,
+    /// Whether the fixed (clamp) particles carry energy ([`SphParams::fixed_energy`]).
+    pub fixed_energy: bool,
+    /// Clamp by one node-centred layer on the clamped face x = 0 (the lattice is
+    /// node-centred along the beam, cell-centred across) instead of 3 cell-centred
+    /// layers behind it.
+    pub face_clamp: bool,
+    /// Hourglass weight α.
+    pub hourglass: f64,
+}
+
+impl BeamSetup {
+    /// The first-order discretisation of sessions 1–2 (Bonet–Lok gradient, support 2,
+    /// plain lattice volumes, the clamp layers in the energy).
+    pub fn first_order(hourglass: f64) -> Self {
+        Self {
+            gradient: GradientOrder::Linear,
+            support: 2.0,
+            corrected_quadrature: false,
+            fixed_energy: true,
+            face_clamp: false,
+            hourglass,
+        }
+    }
+
+    /// Second order: quadratic MLS gradient over 2.5 spacings, face-corrected
+    /// quadrature, energy over the free material only (clamp plane at x = 0).
+    pub fn second_order(hourglass: f64) -> Self {
+        Self {
+            gradient: GradientOrder::Quadratic,
+            support: 2.5,
+            corrected_quadrature: true,
+            fixed_energy: true,
+            face_clamp: true,
+            hourglass,
+        }
+    }
+
+    /// The beam [0, l] × [0, h]²: 3 fixed cell layers behind x = 0, or node-centred
+    /// along x with the layer x = 0 fixed ([`BeamSetup::face_clamp`]).
+    fn lattice(&self, l: f64, h: [f64; 2], dx: f64) -> Result<ParticleSet, SphError> {
+        let (lo, c0) = if self.face_clamp {
+            (0.0, Centering::Node)
+        } else {
+            (-3.0 * dx, Centering::Cell)
+        };
+        ParticleSet::lattice_general(
+            [lo, 0.0, 0.0],
+            [l, h[0], h[1]],
+            [dx; 3],
+            [c0, Centering::Cell, Centering::Cell],
+            self.corrected_quadrature,
+        )
+    }
+
+    /// Probe from here on: the free end's layer.
+    fn probe_from(&self, l: f64, dx: f64) -> f64 {
+        if self.face_clamp {
+            l - 0.25 * dx
+        } else {
+            l - 0.5 * dx - 1e-9
+        }
+    }
+
+    fn params(&self) -> SphParams {
+        SphParams {
+            hourglass: self.hourglass,
+            gradient: self.gradient,
+            support: Support::Spacings(self.support),
+            fixed_energy: self.fixed_energy,
+            ..Default::default()
+        }
+    }
+}
+
 /// The clamped bar of `shared/BENCH.md` (50 × 5 × 5 at 0.01 m + 3 fixed layers): the
 /// longitudinal frequency after a 1 % pre-stretch (`bending` false) or the bending
-/// frequency after v_y = 0.05 (x/L)² (`bending` true), Hz, explicit at `dt`.
+/// frequency after v_y = 0.05 (x/L)² (`bending` true), Hz, explicit at `dt`, first-order
+/// discretisation.
 pub fn clamped_bar(bending: bool, dt: f64, hourglass: f64) -> Result<f64, SphError> {
-    let set = ParticleSet::lattice([-0.03, 0.0, 0.0], [0.5, 0.05, 0.05], 0.01, Centering::Cell)?;
-    let params = SphParams {
-        hourglass,
-        ..Default::default()
-    };
-    let mut boundary = fixed_free(0.0, 0.49);
+    clamped_bar_with(bending, dt, &BeamSetup::first_order(hourglass))
+}
+
+/// [`clamped_bar`] with a given discretisation.
+pub fn clamped_bar_with(bending: bool, dt: f64, setup: &BeamSetup) -> Result<f64, SphError> {
+    let set = setup.lattice(0.5, [0.05, 0.05], 0.01)?;
+    let params = setup.params();
+    let mut boundary = fixed_free(1e-9, setup.probe_from(0.5, 0.01));
     if bending {
         boundary.velocity_profile = Some((1, 0, 0.05, 0.5, 2.0));
     }
@@ -247,23 +334,33 @@ pub fn clamped_bar(bending: bool, dt: f64, hourglass: f64) -> Result<f64, SphErr
 
 /// Cantilever of length `l`, square section `h`, spacing h / `n_across` (cell-centred),
 /// E = 1e8, ν = 0, ρ = 1000, g = 9.81, clamped behind x = 0 by 3 fixed layers; static
-/// tip deflection by damped backward Euler. Returns (deflection, Euler–Bernoulli
-/// 3 ρ g L⁴ / (2 E h²)), m.
+/// tip deflection by damped backward Euler, first-order discretisation. Returns
+/// (deflection, Euler–Bernoulli 3 ρ g L⁴ / (2 E h²)), m.
 pub fn cantilever_static(l: f64, h: f64, n_across: usize) -> Result<(f64, f64), SphError> {
+    cantilever_static_with(l, h, n_across, &BeamSetup::first_order(0.1))
+}
+
+/// [`cantilever_static`] with a given discretisation.
+pub fn cantilever_static_with(
+    l: f64,
+    h: f64,
+    n_across: usize,
+    setup: &BeamSetup,
+) -> Result<(f64, f64), SphError> {
     let dx = h / n_across as f64;
-    let set = ParticleSet::lattice([-3.0 * dx, 0.0, 0.0], [l, h, h], dx, Centering::Cell)?;
+    let set = setup.lattice(l, [h, h], dx)?;
     let (e, rho, g) = (1e8, 1000.0, 9.81);
     let params = SphParams {
         integrator: Integrator::BackwardEuler,
         gravity: [0.0, -g, 0.0],
-        ..Default::default()
+        ..setup.params()
     };
     let mut s = SphSolver::new(
         vec![body(set, law("neo-hookean", e, 0.0)?, rho, None)],
         params,
-        fixed_free(0.0, l - 0.5 * dx - 1e-9),
+        fixed_free(1e-9 * l, setup.probe_from(l, dx)),
     )?;
-    // First bending period ≈ 1.79 L² sqrt(12 ρ / E) / h; steps of a quarter period, BE damps them.
+    // First bending period ≈ 1.79 L² sqrt(12 ρ / E) / h; steps of half a period, BE damps them.
     let t1 = 2.0 * std::f64::consts::PI / (3.516 * (e * h * h / 12.0 / rho).sqrt() / (l * l));
     let dt = 0.5 * t1;
     let mut r = Vec::new();

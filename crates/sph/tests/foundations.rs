@@ -17,10 +17,11 @@ fn lcg(s: &mut u64) -> f64 {
 
 #[test]
 fn forces_are_minus_energy_gradient() {
-    for (kernel, support, hg) in [
-        (KernelKind::CubicSpline, Support::Spacings(2.0), 0.0),
-        (KernelKind::CubicSpline, Support::Spacings(2.0), 0.5),
-        (KernelKind::Cosine, Support::Spacings(1.8), 0.3),
+    use deform_sph::corrected_gradient::GradientOrder::{Linear, Quadratic};
+    for (kernel, support, hg, gradient) in [
+        (KernelKind::CubicSpline, Support::Spacings(2.0), 0.0, Linear),
+        (KernelKind::CubicSpline, Support::Spacings(2.0), 0.5, Linear),
+        (KernelKind::Cosine, Support::Spacings(1.8), 0.3, Linear),
         (
             KernelKind::Cosine,
             Support::Report {
@@ -28,6 +29,19 @@ fn forces_are_minus_energy_gradient() {
                 h_factor: 1.01,
             },
             0.2,
+            Linear,
+        ),
+        (
+            KernelKind::CubicSpline,
+            Support::Spacings(2.5),
+            0.0,
+            Quadratic,
+        ),
+        (
+            KernelKind::CubicSpline,
+            Support::Spacings(2.5),
+            0.5,
+            Quadratic,
         ),
     ] {
         let set = ParticleSet::lattice([0.0; 3], [0.3, 0.2, 0.2], 0.1, Centering::Node).unwrap();
@@ -35,6 +49,8 @@ fn forces_are_minus_energy_gradient() {
             kernel,
             support,
             hourglass: hg,
+            gradient,
+            fixed_energy: true,
             ..Default::default()
         };
         for mat in [
@@ -70,7 +86,7 @@ fn forces_are_minus_energy_gradient() {
                     let fd = -(s.energy_at(&xp) - s.energy_at(&xm)) / (2.0 * eps);
                     assert!(
                         (fd - f[i][d]).abs() <= 1e-6 * scale,
-                        "{kernel:?} {support:?} hg={hg} particle {i} dir {d}: force {} vs −dE/dx {}",
+                        "{kernel:?} {support:?} hg={hg} {gradient:?} particle {i} dir {d}: force {} vs −dE/dx {}",
                         f[i][d],
                         fd
                     );
@@ -110,6 +126,94 @@ fn affine_motion_is_reproduced_and_costs_no_hourglass_energy() {
     }
     let (_, hg) = s.energies();
     assert!(hg.abs() < 1e-20, "{hg}");
+}
+
+/// The second-order gradient differentiates every quadratic motion exactly at every
+/// particle, surface and corner ones (one-sided stencils) included, and its hourglass
+/// residual charges nothing for it; the first-order one does not (the reason beams were
+/// too soft). The face-corrected lattice quadrature integrates y² exactly.
+#[test]
+fn quadratic_motion_is_reproduced_by_the_second_order_gradient() {
+    use deform_sph::corrected_gradient::GradientOrder;
+    let set = ParticleSet::lattice([0.0; 3], [0.5, 0.3, 0.3], 0.1, Centering::Cell).unwrap();
+    // x = X + A X + ½ quadratic terms (a smooth bending-plus-twist motion).
+    let a = deform_core::Mat3::new(0.1, 0.2, 0.0, -0.1, -0.05, 0.3, 0.05, 0.0, 0.2);
+    let motion = |p: &Vec3<f64>| {
+        p + a * p
+            + Vec3::new(
+                0.3 * p.x * p.y - 0.2 * p.z * p.z,
+                0.5 * p.x * p.x + 0.1 * p.y * p.z,
+                -0.4 * p.x * p.z + 0.2 * p.y * p.y,
+            )
+    };
+    let grad = |p: &Vec3<f64>| {
+        deform_core::Mat3::identity()
+            + a
+            + deform_core::Mat3::new(
+                0.3 * p.y,
+                0.3 * p.x,
+                -0.4 * p.z,
+                p.x,
+                0.1 * p.z,
+                0.1 * p.y,
+                -0.4 * p.z,
+                0.4 * p.y,
+                -0.4 * p.x,
+            )
+    };
+    for (order, tol) in [
+        (GradientOrder::Quadratic, 1e-10),
+        (GradientOrder::Linear, -1.0),
+    ] {
+        let mut s = SphSolver::new(
+            vec![body(set.clone(), fixed_corotated(100.0, 0.2), 1.0)],
+            SphParams {
+                hourglass: 1.0,
+                gradient: order,
+                support: Support::Spacings(2.5),
+                ..Default::default()
+            },
+            Boundary::default(),
+        )
+        .unwrap();
+        let x: Vec<Vec3<f64>> = s.rest_positions().iter().map(motion).collect();
+        s.set_positions(&x).unwrap();
+        let worst = s
+            .rest_positions()
+            .iter()
+            .zip(s.deformation_gradients())
+            .map(|(p, f)| (f - grad(p)).norm())
+            .fold(0.0, f64::max);
+        let (_, hg) = s.energies();
+        if tol > 0.0 {
+            assert!(worst < tol, "{order:?}: |F − ∇x| up to {worst}");
+            assert!(hg.abs() < 1e-18, "{order:?}: hourglass energy {hg}");
+        } else {
+            // First order: exact inside, not on the one-sided surface stencils.
+            assert!(worst > 1e-3, "{order:?}: {worst}");
+        }
+    }
+    // Quadrature: Σ w (y − ȳ)² = ∫ (y − ȳ)² dV for the corrected lattice, both centrings.
+    for c in [Centering::Cell, Centering::Node] {
+        for n in [3usize, 4, 5, 7] {
+            let h = 0.1;
+            let set = ParticleSet::lattice_corrected([0.0; 3], [1.0, h, h], [h / n as f64; 3], c)
+                .unwrap();
+            let i2: f64 = set
+                .position
+                .iter()
+                .zip(&set.quadrature)
+                .map(|(p, w)| w * (p.y - 0.5 * h).powi(2))
+                .sum();
+            let vol: f64 = set.quadrature.iter().sum();
+            let mass: f64 = set.volume.iter().sum();
+            assert!(
+                (i2 / (h.powi(4) / 12.0) - 1.0).abs() < 1e-12,
+                "{c:?} {n}: {i2}"
+            );
+            assert!((vol / (h * h) - 1.0).abs() < 1e-12 && (mass / (h * h) - 1.0).abs() < 1e-12);
+        }
+    }
 }
 
 fn free_face_force(s: &SphSolver) -> f64 {

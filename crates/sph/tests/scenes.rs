@@ -44,7 +44,7 @@ fn sph_scenes_build_and_step() {
             assert_eq!(s.particle_count(), 4000);
         }
         if name.starts_with("clamped") {
-            assert_eq!(s.particle_count(), 1325);
+            assert_eq!(s.particle_count(), 1275);
         }
         if name == "cantilever.toml" {
             assert_eq!(s.particle_count(), 7800);
@@ -89,7 +89,7 @@ fn sph_errors_are_located() {
             + 1;
         (line, col)
     };
-    let cases: [(&str, &str, &str, &str); 7] = [
+    let cases: [(&str, &str, &str, &str); 8] = [
         // (replace, by, the value that must be pointed at, words of the message)
         (
             "spacing = 0.01",
@@ -98,10 +98,16 @@ fn sph_errors_are_located() {
             "`sph.spacing` is -0.01",
         ),
         (
-            "centering = \"cell\"",
-            "centering = \"middle\"",
-            "\"middle\"",
-            "`sph.centering` is `middle`",
+            "centering_per_axis = [\"node\", \"cell\", \"cell\"]",
+            "centering_per_axis = [\"node\", \"middle\", \"cell\"]",
+            "[\"node\", \"middle\"",
+            "`sph.centering_per_axis` is `middle`",
+        ),
+        (
+            "gradient = \"quadratic\"",
+            "gradient = \"cubic\"",
+            "\"cubic\"",
+            "`sph.gradient` is `cubic`",
         ),
         (
             "integrator = \"symplectic-euler\"",
@@ -110,8 +116,8 @@ fn sph_errors_are_located() {
             "`sph.integrator` is `leapfrog`",
         ),
         (
-            "centering = \"cell\"",
-            "centering = \"cell\"\nhourglass = -1.0",
+            "quadrature = \"corrected\"",
+            "quadrature = \"corrected\"\nhourglass = -1.0",
             "-1.0",
             "`sph.hourglass` is -1",
         ),
@@ -122,7 +128,7 @@ fn sph_errors_are_located() {
             "`sph.velocity_profile` is `w`",
         ),
         (
-            "min = [-1.0, -1.0, -1.0]\nmax = [0.0, 1.0, 1.0]",
+            "min = [-1.0, -1.0, -1.0]\nmax = [1e-6, 1.0, 1.0]",
             "min = [-1.0, -1.0, -1.0]\nradius = 1.0",
             "[[sph.fixed]]", // an entry of an array of tables: its header
             "`sph.fixed.1` needs either min and max",

@@ -51,9 +51,9 @@ fn bar4000_small_matches_series() {
 }
 
 #[test]
-#[ignore = "long study; currently misses the 1 % target: 15.655 Hz, −1.26 % (see docs/sph.md)"]
+#[ignore = "long study (1–4 min on 2 loaded cores); second order: 15.807 Hz, −0.30 % (first order: 15.655 Hz, −1.26 %)"]
 fn clamped_bar_longitudinal() {
-    let f = clamped_bar(false, 5e-5, 0.1).unwrap();
+    let f = clamped_bar_with(false, 5e-5, &BeamSetup::second_order(0.1)).unwrap();
     eprintln!(
         "longitudinal {f:.3} Hz ({:+.2} % vs 15.855)",
         (f / 15.855 - 1.0) * 100.0
@@ -62,9 +62,9 @@ fn clamped_bar_longitudinal() {
 }
 
 #[test]
-#[ignore = "long study; currently fails the 1 % target: 0.9065 Hz, −11 % at 5 particles across (see docs/sph.md)"]
+#[ignore = "long study (1–4 min on 2 loaded cores); second order: 1.0105 Hz, −0.76 % (first order: 0.9065 Hz, −11 %)"]
 fn clamped_bar_bending() {
-    let f = clamped_bar(true, 5e-5, 0.1).unwrap();
+    let f = clamped_bar_with(true, 5e-5, &BeamSetup::second_order(0.1)).unwrap();
     eprintln!(
         "bending {f:.4} Hz ({:+.2} % vs 1.0182)",
         (f / 1.0182 - 1.0) * 100.0
@@ -72,15 +72,37 @@ fn clamped_bar_bending() {
     assert!((f / 1.0182 - 1.0).abs() < 0.01);
 }
 
+/// Cantilever vs Euler–Bernoulli with the second-order discretisation (quadratic MLS
+/// gradient, face-corrected quadrature, clamp on the face x = 0), at the resolutions
+/// that fit CI (3 and 4 particles across, ~10 s): within 5 %.
 #[test]
-#[ignore = "long study; prints the convergence table (currently +41 % at 4 across, not within 5 %)"]
 fn cantilever_euler_bernoulli() {
-    for n in [2, 3, 4] {
-        let (d, eb) = cantilever_static(1.0, 0.1, n).unwrap();
+    for n in [3, 4] {
+        let (d, eb) = cantilever_static_with(1.0, 0.1, n, &BeamSetup::second_order(0.1)).unwrap();
         eprintln!(
             "n_across {n}: tip {d:.5} m, Euler–Bernoulli {eb:.5} m, {:+.2} %",
             (d / eb - 1.0) * 100.0
         );
+        assert!((d / eb - 1.0).abs() < 0.05, "{n} across: {d} vs {eb}");
+    }
+}
+
+#[test]
+#[ignore = "long study: the convergence table of docs/sph.md (first and second order, 2…5 across)"]
+fn cantilever_convergence_table() {
+    for (name, setup) in [
+        ("first order", BeamSetup::first_order(0.1)),
+        ("second order", BeamSetup::second_order(0.1)),
+    ] {
+        for n in [2, 3, 4, 5] {
+            let t = std::time::Instant::now();
+            let (d, eb) = cantilever_static_with(1.0, 0.1, n, &setup).unwrap();
+            eprintln!(
+                "{name}: n_across {n}: tip {d:.5} m, Euler–Bernoulli {eb:.5} m, {:+.2} %, {:.1} s wall",
+                (d / eb - 1.0) * 100.0,
+                t.elapsed().as_secs_f64()
+            );
+        }
     }
 }
 

@@ -9,6 +9,8 @@
 //! kernel = "cubic-spline"         # cubic-spline (default) | cosine
 //! spacing = 0.01                  # lattice spacing of the bodies, m
 //! centering = "node"              # node (default; a 2×2×2 set sits on cube corners) | cell
+//! gradient = "linear"             # linear (default) | quadratic (second-order MLS; support 2.5)
+//! quadrature = "volume"           # volume (default) | corrected (exact for quadratic energy densities)
 //! neighbour_rule = "fixed-radius" # fixed-radius (default) | report (τ = 4.5 × closest, h = 1.01 × farthest)
 //! support = 2.0                   # fixed-radius support, in spacings (default 2)
 //! hourglass = 0.1                 # zero-energy-mode weight α (default 0.1; 0 = off)
@@ -122,6 +124,17 @@ pub struct SphSection {
     pub spacing_per_axis: Option<[f64; 3]>,
     /// `node` (default) or `cell`.
     pub centering: Option<String>,
+    /// `node` or `cell` per axis (instead of `centering`; e.g. node-centred along a
+    /// clamped beam so a layer lies on the clamped face, cell-centred across).
+    pub centering_per_axis: Option<[String; 3]>,
+    /// `linear` (Bonet–Lok, default) or `quadratic` (second-order MLS gradient; use a
+    /// support of 2.5 spacings).
+    pub gradient: Option<String>,
+    /// `volume` (default: the energy is Σ V Ψ with the lattice volumes) or `corrected`
+    /// (face-corrected lattice quadrature, exact for quadratic energy densities).
+    pub quadrature: Option<String>,
+    /// Whether fixed particles carry elastic energy (default true).
+    pub fixed_energy: Option<bool>,
     /// `fixed-radius` (default) or `report`.
     pub neighbour_rule: Option<String>,
     /// Fixed-radius support in spacings (median closest distance), default 2.
@@ -188,6 +201,10 @@ pub struct RawSphSection {
     spacing: Option<Spanned<f64>>,
     spacing_per_axis: Option<Spanned<[f64; 3]>>,
     centering: Option<Spanned<String>>,
+    centering_per_axis: Option<Spanned<[String; 3]>>,
+    gradient: Option<Spanned<String>>,
+    quadrature: Option<Spanned<String>>,
+    fixed_energy: Option<Spanned<bool>>,
     neighbour_rule: Option<Spanned<String>>,
     support: Option<Spanned<f64>>,
     support_radius: Option<Spanned<f64>>,
@@ -240,6 +257,22 @@ impl From<RawSphSection> for SphSection {
         if let Some(v) = r.centering {
             spans.insert("centering".to_string(), v.span());
             s.centering = Some(v.into_inner());
+        }
+        if let Some(v) = r.centering_per_axis {
+            spans.insert("centering_per_axis".to_string(), v.span());
+            s.centering_per_axis = Some(v.into_inner());
+        }
+        if let Some(v) = r.gradient {
+            spans.insert("gradient".to_string(), v.span());
+            s.gradient = Some(v.into_inner());
+        }
+        if let Some(v) = r.quadrature {
+            spans.insert("quadrature".to_string(), v.span());
+            s.quadrature = Some(v.into_inner());
+        }
+        if let Some(v) = r.fixed_energy {
+            spans.insert("fixed_energy".to_string(), v.span());
+            s.fixed_energy = Some(v.into_inner());
         }
         if let Some(v) = r.neighbour_rule {
             spans.insert("neighbour_rule".to_string(), v.span());
