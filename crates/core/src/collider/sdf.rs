@@ -41,8 +41,9 @@ impl MeshSdf {
     /// Samples the signed distance of `mesh` with node spacing `spacing` (m) on a box
     /// that pads the mesh bounds by `padding` (m, at least one spacing is used).
     ///
-    /// Cost: nodes × triangles distance and solid-angle evaluations (e.g. 40³ nodes ×
-    /// 1000 triangles ≈ 0.2 s).
+    /// Cost: nodes × triangles distance and solid-angle evaluations, ≈ 20 ns each on
+    /// one core of the development machine (e.g. 32³ nodes × 6240 triangles: 4.4 s on
+    /// one core), shared by the machine's threads.
     pub fn from_mesh(mesh: &TriangleMesh, spacing: f64, padding: f64) -> Result<Self, MeshError> {
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(MeshError::Sdf(format!(
@@ -93,19 +94,29 @@ impl MeshSdf {
                 ))
             })?;
         let tris: Vec<[Vector3<f64>; 3]> = mesh.triangles.iter().map(|t| mesh.corners(t)).collect();
-        let mut values = Vec::with_capacity(total);
-        for i in 0..dims[0] {
-            for j in 0..dims[1] {
-                for k in 0..dims[2] {
-                    let p = Vector3::new(
-                        origin[0] + i as f64 * spacing,
-                        origin[1] + j as f64 * spacing,
-                        origin[2] + k as f64 * spacing,
-                    );
-                    values.push(signed_distance_exact(&tris, &p));
-                }
+        // Slabs of constant i on the machine's threads: every node is independent, so
+        // the field does not depend on the thread count.
+        let mut values = vec![0.0; total];
+        let slab = dims[1] * dims[2];
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let per = dims[0].div_ceil(threads.clamp(1, dims[0])) * slab;
+        std::thread::scope(|scope| {
+            for (c, chunk) in values.chunks_mut(per).enumerate() {
+                let tris = &tris;
+                scope.spawn(move || {
+                    for (n, v) in chunk.iter_mut().enumerate() {
+                        let node = c * per + n;
+                        let (i, j, k) = (node / slab, (node / dims[2]) % dims[1], node % dims[2]);
+                        let p = Vector3::new(
+                            origin[0] + i as f64 * spacing,
+                            origin[1] + j as f64 * spacing,
+                            origin[2] + k as f64 * spacing,
+                        );
+                        *v = signed_distance_exact(tris, &p);
+                    }
+                });
             }
-        }
+        });
         Ok(Self {
             origin,
             spacing,
