@@ -277,11 +277,17 @@ impl CorrectedGradients {
         i: usize,
     ) -> Mat3<f64> {
         let xi = x[i];
-        let mut f = Mat3::zeros();
-        for p in nl.pairs(i) {
-            let j = nl.index[p] as usize;
-            f += (x[j] - xi) * self.b[p].transpose();
+        let r = nl.pairs(i);
+        // Component sums (no bounds checks on the pair data, one per neighbour position).
+        let mut f = [0.0f64; 9];
+        for (&j, b) in nl.index[r.clone()].iter().zip(&self.b[r]) {
+            let d = x[j as usize] - xi;
+            for a in 0..3 {
+                f[3 * a] += d[a] * b.x;
+                f[3 * a + 1] += d[a] * b.y;
+                f[3 * a + 2] += d[a] * b.z;
+            }
         }
-        f
+        Mat3::new(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8])
     }
 }

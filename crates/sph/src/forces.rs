@@ -63,6 +63,32 @@ pub struct Model {
     pub hg_on: bool,
     /// Material groups.
     pub groups: Vec<Group>,
+    /// b_ij in the order of the transposed graph (`b_tr[e] = b[tr_pair[e]]`), so the
+    /// force gather streams it; filled by [`Model::prepare`].
+    pub b_tr: Vec<Vec3<f64>>,
+    /// First-order hourglass control in moment form (filled by [`Model::prepare`]).
+    pub hg_moments: HourglassMoments,
+}
+
+/// The first-order hourglass terms rewritten with constant moments, so no pair loop
+/// needs ε_ij itself: with g_ij = w_ij X_ij, M_i = Σ_j w_ij X_ij ⊗ X_ij,
+/// m_i = Σ_j g_ij, and per step A_i = Σ_j x_ij ⊗ g_ij, s_i = Σ_j w_ij x_ij (summed in
+/// the same pair loop as F_i),
+///
+/// Q_i = Σ_j h_ij ⊗ X_ij = F_i M_i − A_i,  Σ_j h_ij = F_i m_i − s_i,
+/// −h_ik = −F_i g_ik + w_ik (x_k − x_i)   (the gather's transposed term).
+#[derive(Clone, Debug, Default)]
+pub struct HourglassMoments {
+    /// g_ij = w_ij X_ij per pair (owner order), N.
+    pub g: Vec<Vec3<f64>>,
+    /// g in transposed order, N.
+    pub g_tr: Vec<Vec3<f64>>,
+    /// w_ij in transposed order, N/m.
+    pub w_tr: Vec<f64>,
+    /// M_i, N m.
+    pub m2: Vec<Mat3<f64>>,
+    /// m_i, N.
+    pub m1: Vec<Vec3<f64>>,
 }
 
 /// Per-particle fields of one evaluation, reused between steps.
@@ -83,6 +109,10 @@ pub struct Fields {
     pub hq: Vec<SMatrix<f64, 3, 6>>,
     /// Quadratic gradient with hourglass control only: Q2_i = Σ_j h_ij ⊗ p₂(X_ij), N m.
     pub s2: Vec<SMatrix<f64, 3, 6>>,
+    /// First-order hourglass control: A_i = Σ_j x_ij ⊗ g_ij, N m.
+    pub hg_a: Vec<Mat3<f64>>,
+    /// First-order hourglass control: s_i = Σ_j w_ij x_ij, N; then Σ_j h_ij.
+    pub hg_s: Vec<Vec3<f64>>,
 }
 
 impl Fields {
@@ -96,6 +126,8 @@ impl Fields {
             force: vec![Vec3::zeros(); n],
             hq: Vec::new(),
             s2: Vec::new(),
+            hg_a: Vec::new(),
+            hg_s: Vec::new(),
         }
     }
 }
@@ -118,6 +150,35 @@ impl Model {
     /// Whether the model has no particle.
     pub fn is_empty(&self) -> bool {
         self.x0.is_empty()
+    }
+
+    /// Fills the derived per-pair data ([`Model::b_tr`]); call after the gradients and
+    /// weights are final.
+    pub fn prepare(&mut self) {
+        let nl = &self.nl;
+        self.b_tr = nl.tr_pair.iter().map(|&q| self.cg.b[q as usize]).collect();
+        self.hg_moments = HourglassMoments::default();
+        if self.hg_on && !self.cg.quadratic() {
+            let n = self.x0.len();
+            let hm = &mut self.hg_moments;
+            hm.g = self
+                .cg
+                .xr
+                .iter()
+                .zip(&self.hg)
+                .map(|(x, w)| x * *w)
+                .collect();
+            hm.g_tr = nl.tr_pair.iter().map(|&q| hm.g[q as usize]).collect();
+            hm.w_tr = nl.tr_pair.iter().map(|&q| self.hg[q as usize]).collect();
+            hm.m2 = (0..n)
+                .map(|i| {
+                    nl.pairs(i)
+                        .map(|q| self.cg.xr[q] * hm.g[q].transpose())
+                        .sum()
+                })
+                .collect();
+            hm.m1 = (0..n).map(|i| nl.pairs(i).map(|q| hm.g[q]).sum()).collect();
+        }
     }
 
     /// Whether the hourglass residual includes the quadratic Taylor term.
@@ -148,6 +209,56 @@ impl Model {
                     }
                     *hq = h;
                 });
+        }
+        if self.hg_on && !cg.quadratic() {
+            let n = self.len();
+            fields.hg_a.resize(n, Mat3::zeros());
+            fields.hg_s.resize(n, Vec3::zeros());
+            let hm = &self.hg_moments;
+            fields
+                .f
+                .par_iter_mut()
+                .zip(fields.fe.par_iter_mut())
+                .zip(fields.hg_a.par_iter_mut())
+                .zip(fields.hg_s.par_iter_mut())
+                .enumerate()
+                .with_min_len(CHUNK)
+                .for_each(|(i, (((f, fe), a), sx))| {
+                    let xi = x[i];
+                    let r = nl.pairs(i);
+                    let mut fa = [0.0f64; 9];
+                    let mut aa = [0.0f64; 9];
+                    let mut ss = Vec3::zeros();
+                    for (((&j, b), g), &w) in nl.index[r.clone()]
+                        .iter()
+                        .zip(&cg.b[r.clone()])
+                        .zip(&hm.g[r.clone()])
+                        .zip(&self.hg[r])
+                    {
+                        let d = x[j as usize] - xi;
+                        for c in 0..3 {
+                            fa[3 * c] += d[c] * b.x;
+                            fa[3 * c + 1] += d[c] * b.y;
+                            fa[3 * c + 2] += d[c] * b.z;
+                            aa[3 * c] += d[c] * g.x;
+                            aa[3 * c + 1] += d[c] * g.y;
+                            aa[3 * c + 2] += d[c] * g.z;
+                        }
+                        ss += d * w;
+                    }
+                    *f = Mat3::new(
+                        fa[0], fa[1], fa[2], fa[3], fa[4], fa[5], fa[6], fa[7], fa[8],
+                    );
+                    *a = Mat3::new(
+                        aa[0], aa[1], aa[2], aa[3], aa[4], aa[5], aa[6], aa[7], aa[8],
+                    );
+                    *sx = ss;
+                    *fe = match plastic {
+                        Some(pl) => *f * pl.fp_inv[i],
+                        None => *f,
+                    };
+                });
+            return;
         }
         fields
             .f
@@ -207,12 +318,14 @@ impl Model {
             self.forces_quadratic_hourglass(x, plastic, fields);
             return;
         }
+        if self.hg_on {
+            self.forces_hourglass(x, plastic, fields);
+            return;
+        }
         let nl = &self.nl;
         let cg = &self.cg;
-        let hg = &self.hg;
-        let hg_on = self.hg_on;
+        let b_tr = &self.b_tr;
         let vol = &self.quad;
-        let f = &fields.f;
         let p = &fields.p;
         fields
             .s
@@ -224,15 +337,6 @@ impl Model {
                 if let Some(pl) = plastic {
                     si *= pl.fp_inv[i].transpose();
                 }
-                if hg_on {
-                    let xi = x[i];
-                    let fi = f[i];
-                    for q in nl.pairs(i) {
-                        let j = nl.index[q] as usize;
-                        let h = error_vector(&fi, &cg.xr[q], &xi, &x[j]) * hg[q];
-                        si += h * cg.xr[q].transpose();
-                    }
-                }
                 *s = si;
             });
         let s = &fields.s;
@@ -243,20 +347,59 @@ impl Model {
             .with_min_len(CHUNK)
             .for_each(|(k, out)| {
                 let mut grad = -(s[k] * cg.c[k]);
-                for e in nl.tr_start[k]..nl.tr_start[k + 1] {
-                    let q = nl.tr_pair[e] as usize;
-                    let i = nl.tr_owner[e] as usize;
-                    grad += s[i] * cg.b[q];
-                    if hg_on {
-                        grad -= error_vector(&f[i], &cg.xr[q], &x[i], &x[k]) * hg[q];
-                    }
+                let r = nl.tr_start[k]..nl.tr_start[k + 1];
+                for (&i, b) in nl.tr_owner[r.clone()].iter().zip(&b_tr[r]) {
+                    grad += s[i as usize] * b;
                 }
-                if hg_on {
-                    let xk = x[k];
-                    for q in nl.pairs(k) {
-                        let j = nl.index[q] as usize;
-                        grad += error_vector(&f[k], &cg.xr[q], &xk, &x[j]) * hg[q];
-                    }
+                *out = -grad;
+            });
+    }
+
+    /// [`Model::forces`] after the stress batch, with the first-order hourglass term in
+    /// moment form ([`HourglassMoments`]): S_i = V_i P_i + F_i M_i − A_i and
+    /// −f_k = −S_k c_k + (F_k m_k − s_k) + Σ_{i: k ∈ N(i)} (S_i b_ik − F_i g_ik + w_ik (x_k − x_i)).
+    fn forces_hourglass(&self, x: &[Vec3<f64>], plastic: Option<&Plastic>, fields: &mut Fields) {
+        let nl = &self.nl;
+        let cg = &self.cg;
+        let hm = &self.hg_moments;
+        let b_tr = &self.b_tr;
+        let vol = &self.quad;
+        let f = &fields.f;
+        let p = &fields.p;
+        let a = &fields.hg_a;
+        fields
+            .s
+            .par_iter_mut()
+            .zip(fields.hg_s.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (s, sx))| {
+                let mut si = p[i] * vol[i];
+                if let Some(pl) = plastic {
+                    si *= pl.fp_inv[i].transpose();
+                }
+                *s = si + f[i] * hm.m2[i] - a[i];
+                *sx = f[i] * hm.m1[i] - *sx;
+            });
+        let s = &fields.s;
+        let h_sum = &fields.hg_s;
+        fields
+            .force
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(k, out)| {
+                let mut grad = h_sum[k] - s[k] * cg.c[k];
+                let xk = x[k];
+                let r = nl.tr_start[k]..nl.tr_start[k + 1];
+                for (((&i, b), g), &w) in nl.tr_owner[r.clone()]
+                    .iter()
+                    .zip(&b_tr[r.clone()])
+                    .zip(&hm.g_tr[r.clone()])
+                    .zip(&hm.w_tr[r])
+                {
+                    let i = i as usize;
+                    grad += s[i] * b - f[i] * g + (xk - x[i]) * w;
                 }
                 *out = -grad;
             });

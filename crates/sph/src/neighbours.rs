@@ -80,8 +80,12 @@ impl NeighbourLists {
         match rule {
             NeighbourRule::FixedRadius { h } => {
                 let grid = CellGrid::new(x0, h);
+                // Both kernels and their derivatives vanish at r = h: a pair at the edge
+                // (every lattice particle two spacings away at support 2) adds nothing
+                // but work, so the search stops just short of it (W there ≤ 1e−27 W(0)).
+                let search = h * (1.0 - 1e-9);
                 for i in 0..n {
-                    grid.for_each_within(x0, &x0[i], h, |j| {
+                    grid.for_each_within(x0, &x0[i], search, |j| {
                         if j != i {
                             lists[i].push(j as u32);
                         }

@@ -331,6 +331,8 @@ impl SphSolver {
             hg,
             hg_on,
             groups,
+            b_tr: Vec::new(),
+            hg_moments: Default::default(),
         };
 
         // Kinematics.
@@ -356,6 +358,7 @@ impl SphSolver {
                 }
             }
         }
+        model.prepare();
         for (k, p) in boundary.prescribed.iter().enumerate() {
             let sel = p.region.select(&x0);
             if sel.is_empty() {

@@ -327,3 +327,55 @@ fn bar8_implicit_frequency() {
         "{ratio} vs {predicted_ratio}"
     );
 }
+
+/// The explicit step is bit-identical on 1 and 2 threads (every particle's F, stress
+/// and force gather is a sequential sum in a fixed order), with and without hourglass
+/// control, first and second order.
+#[test]
+fn explicit_steps_are_bit_identical_across_thread_counts() {
+    use deform_sph::corrected_gradient::GradientOrder;
+    for (hourglass, gradient, support) in [
+        (0.0, GradientOrder::Linear, 2.0),
+        (0.1, GradientOrder::Linear, 2.0),
+        (0.1, GradientOrder::Quadratic, 2.5),
+    ] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let set =
+                    ParticleSet::lattice([0.0; 3], [2.4, 0.3, 0.2], 0.05, Centering::Cell).unwrap();
+                let mut s = SphSolver::new(
+                    vec![body(set, neo_hookean(1e5, 0.3), 1000.0)],
+                    SphParams {
+                        hourglass,
+                        gradient,
+                        support: Support::Spacings(support),
+                        gravity: [0.0, -9.81, 0.0],
+                        ..Default::default()
+                    },
+                    Boundary {
+                        fixed: vec![Region::Box {
+                            min: [-1.0; 3],
+                            max: [0.1, 1.0, 1.0],
+                        }],
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                for _ in 0..20 {
+                    s.step(1e-4).unwrap();
+                }
+                s.positions().to_vec()
+            })
+        };
+        let (a, b) = (run(1), run(2));
+        assert!(a.len() > 1000, "enough particles for several chunks");
+        assert!(
+            a.iter().zip(&b).all(|(p, q)| p == q),
+            "{hourglass} {gradient:?}: 1 and 2 threads differ"
+        );
+    }
+}
