@@ -402,3 +402,33 @@ fn degenerate_gradients() {
         failures.join("\n")
     );
 }
+
+/// A state proptest found (session 3) when von Mises first used the closed-form
+/// eigenvalues alone: two nearly equal principal stretches beside a large one lost det
+/// F at 3.7e-8 (the closed form loses half its digits near a double eigenvalue); the
+/// return now switches to Jacobi rotations there.
+#[test]
+fn plastic_return_near_a_double_eigenvalue() {
+    let f = gradient(
+        [0.055757179609460396, 0.9474314194625659, 0.0, 0.0],
+        [
+            0.41033594497725256,
+            0.9605685143427496,
+            -0.5268244596861026,
+            0.0,
+        ],
+        [
+            -0.015584415727384313,
+            0.017215774467639996,
+            2.4874635974027535,
+        ],
+        false,
+    );
+    for law in laws() {
+        if let Some(expect) = law.plastic {
+            if let Err(e) = check_plastic(&law.label, law.f64.as_ref(), expect, &f, 0.0) {
+                panic!("{e}");
+            }
+        }
+    }
+}

@@ -4,9 +4,11 @@
 
 mod lanes;
 mod svd3;
+mod sym3;
 
 pub use lanes::Lane4;
 pub use svd3::{cofactor, polar_rotation, svd3, Svd3};
+pub use sym3::{sym3_eigenvalues, sym3_eigenvalues_jacobi, sym3_function};
 
 /// 3-vector of scalars.
 pub type Vec3<T> = nalgebra::Vector3<T>;
