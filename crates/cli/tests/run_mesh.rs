@@ -230,3 +230,84 @@ frame_every = 0.05
     assert!(last[com_y] > 0.01 && last[com_y] < 0.0331 + 1e-9);
     same_series(&h, &rm, &rb);
 }
+
+#[test]
+fn a_mesh_gripper_run_resumes_from_a_checkpoint_byte_for_byte() {
+    // The checkpoint stores each mesh field's digest; the resumed run rebuilds the
+    // fields from the scene, checks them and continues exactly.
+    let dir = scratch("mesh-resume");
+    let scene = short_copy(&dir, "gripper_pinch_dough_mesh.toml", "0.021");
+    let s = scene.to_str().unwrap();
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            s,
+            "--quiet",
+            "--threads",
+            "2",
+            "--checkpoint-every",
+            "0.01",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    // The first checkpoint (at the first step end ≥ 0.01 s).
+    let mut cks: Vec<_> = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "bin"))
+        .collect();
+    cks.sort();
+    assert_eq!(cks.len(), 2, "{cks:?}");
+    let ck = cks[0].clone();
+    let resumed = dir.join("resumed");
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            s,
+            "--quiet",
+            "--threads",
+            "1",
+            "--out",
+            resumed.to_str().unwrap(),
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let a = std::fs::read_to_string(dir.join("out/series.csv")).unwrap();
+    let b = std::fs::read_to_string(resumed.join("series.csv")).unwrap();
+    let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+    let first: usize = b[1].split(',').next().unwrap().parse().unwrap();
+    assert!(first > 1 && b.len() > 10);
+    assert_eq!(&a[first..], &b[1..], "series rows differ after the resume");
+
+    // The same scene text with a different mesh file: the scene hash matches, the
+    // field's digest does not, and the checkpoint is refused.
+    let stl = dir.join("meshes/finger_mm.stl");
+    let edited = std::fs::read_to_string(&stl)
+        .unwrap()
+        .replace(" 35\n", " 34\n");
+    std::fs::write(&stl, edited).unwrap();
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            s,
+            "--quiet",
+            "--out",
+            "refused",
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
+    );
+    let err = stderr(&out);
+    assert_ne!(
+        out.status.code(),
+        Some(0),
+        "a checkpoint of another mesh was accepted"
+    );
+    assert!(err.contains("mesh of collider `right_finger`"), "{err}");
+}
