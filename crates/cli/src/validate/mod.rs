@@ -12,6 +12,7 @@ pub mod plot;
 pub mod report;
 pub mod rubber_rings;
 pub mod scaling;
+pub mod sph_analytic;
 pub mod sph_bench;
 pub mod sph_hourglass;
 pub mod two_discretisations;
@@ -171,6 +172,8 @@ pub fn run_all(quick: bool, progress: &mut dyn FnMut(&str)) -> Report {
     }
     progress("one scene, two discretisations (20 N bar: SPH vs MPM vs 1D reference)");
     two_discretisations::run(quick, &mut r);
+    progress("SPH: 8-node bar, cantilever (full: 4000-particle bar wave, clamped bar)");
+    sph_analytic::run(quick, &mut r);
     if !quick {
         progress("SPH hourglass control on/off (clamped bar in bending)");
         sph_hourglass::run(quick, &mut r);
