@@ -1,6 +1,8 @@
-//! The explicit BENCH.md cantilever for profiling: `cantilever_explicit [steps]`
-//! (5 warm-up steps, then `steps` timed ones; prints ns per particle-step).
-use deform_sph::validation::cantilever_speed;
+//! The explicit BENCH.md cantilever for profiling: `cantilever_explicit [steps]
+//! [second-order]` (5 warm-up steps, then `steps` timed ones; prints ns per
+//! particle-step; `second-order`: quadratic gradient, support 2.5, corrected quadrature;
+//! a third argument: the hourglass weight α, default 0.1).
+use deform_sph::validation::cantilever_speed_with;
 use deform_sph::Integrator;
 
 fn main() {
@@ -8,7 +10,20 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
-    let r = cantilever_speed(Integrator::SymplecticEuler, 1e-4, steps, false).unwrap();
+    let second = std::env::args().nth(2).is_some_and(|a| a == "second-order");
+    let alpha = std::env::args()
+        .nth(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.1);
+    let r = cantilever_speed_with(
+        Integrator::SymplecticEuler,
+        1e-4,
+        steps,
+        false,
+        second,
+        alpha,
+    )
+    .unwrap();
     println!(
         "{:.1} ns per particle-step, tip {:.6e} m at {:.4} s",
         r.ns_per_particle_step, r.tip, r.time

@@ -109,6 +109,10 @@ pub struct Fields {
     pub hq: Vec<SMatrix<f64, 3, 6>>,
     /// Quadratic gradient with hourglass control only: Q2_i = Σ_j h_ij ⊗ p₂(X_ij), N m.
     pub s2: Vec<SMatrix<f64, 3, 6>>,
+    /// Second-order hourglass control: h_ij = w_ij ε_ij per pair (owner order), N.
+    pub h_pair: Vec<Vec3<f64>>,
+    /// Second-order hourglass control: Σ_j h_ij per particle, N.
+    pub h_sum: Vec<Vec3<f64>>,
     /// First-order hourglass control: A_i = Σ_j x_ij ⊗ g_ij, N m.
     pub hg_a: Vec<Mat3<f64>>,
     /// First-order hourglass control: s_i = Σ_j w_ij x_ij, N; then Σ_j h_ij.
@@ -126,6 +130,8 @@ impl Fields {
             force: vec![Vec3::zeros(); n],
             hq: Vec::new(),
             s2: Vec::new(),
+            h_pair: Vec::new(),
+            h_sum: Vec::new(),
             hg_a: Vec::new(),
             hg_s: Vec::new(),
         }
@@ -202,12 +208,19 @@ impl Model {
                 .with_min_len(CHUNK)
                 .for_each(|(i, hq)| {
                     let xi = x[i];
-                    let mut h = SMatrix::<f64, 3, 6>::zeros();
-                    for p in nl.pairs(i) {
-                        let j = nl.index[p] as usize;
-                        h += (x[j] - xi) * cg.e[p].transpose();
+                    let r = nl.pairs(i);
+                    // H = Σ_j (x_j − x_i) ⊗ e_ij, summed per component (plain arrays:
+                    // the generic 3×6 products do not vectorise).
+                    let mut h = [[0.0f64; 6]; 3];
+                    for (&j, e) in nl.index[r.clone()].iter().zip(&cg.e[r]) {
+                        let d = x[j as usize] - xi;
+                        for (a, row) in h.iter_mut().enumerate() {
+                            for (c, v) in row.iter_mut().enumerate() {
+                                *v += d[a] * e[c];
+                            }
+                        }
                     }
-                    *hq = h;
+                    *hq = SMatrix::<f64, 3, 6>::from_fn(|a, c| h[a][c]);
                 });
         }
         if self.hg_on && !cg.quadratic() {
@@ -418,50 +431,103 @@ impl Model {
         let cg = &self.cg;
         let hg = &self.hg;
         let vol = &self.quad;
+        let n = self.len();
+        fields.h_pair.resize(nl.index.len(), Vec3::zeros());
+        fields.h_sum.resize(n, Vec3::zeros());
+        // The pair terms h_ij = w_ij ε_ij are computed once (stress pass, owner order)
+        // and read back by the gather: per chunk of CHUNK particles, the slice of
+        // h_pair holding their pairs.
+        let mut slices: Vec<&mut [Vec3<f64>]> = Vec::with_capacity(n.div_ceil(CHUNK));
+        let mut rest: &mut [Vec3<f64>] = &mut fields.h_pair;
+        for c0 in (0..n).step_by(CHUNK) {
+            let c1 = (c0 + CHUNK).min(n);
+            let (a, b) = rest.split_at_mut(nl.start[c1] - nl.start[c0]);
+            slices.push(a);
+            rest = b;
+        }
         let f = &fields.f;
         let hq = &fields.hq;
         let p = &fields.p;
-        fields
-            .s
-            .par_iter_mut()
-            .zip(fields.s2.par_iter_mut())
+        slices
+            .into_par_iter()
+            .zip(fields.s.par_chunks_mut(CHUNK))
+            .zip(fields.s2.par_chunks_mut(CHUNK))
+            .zip(fields.h_sum.par_chunks_mut(CHUNK))
             .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, (s, s2))| {
-                let mut si = p[i] * vol[i];
-                if let Some(pl) = plastic {
-                    si *= pl.fp_inv[i].transpose();
+            .for_each(|(c, (((hp, s), s2), hs))| {
+                let c0 = c * CHUNK;
+                let base = nl.start[c0];
+                for (t, ((s, s2), hs)) in s
+                    .iter_mut()
+                    .zip(s2.iter_mut())
+                    .zip(hs.iter_mut())
+                    .enumerate()
+                {
+                    let i = c0 + t;
+                    let mut si = p[i] * vol[i];
+                    if let Some(pl) = plastic {
+                        si *= pl.fp_inv[i].transpose();
+                    }
+                    let mut q2 = [[0.0f64; 6]; 3];
+                    let mut sum = Vec3::zeros();
+                    let xi = x[i];
+                    let (fi, hi) = (f[i], hq[i]);
+                    let r = nl.pairs(i);
+                    let out = &mut hp[r.start - base..r.end - base];
+                    for (((&j, xr), &w), h_out) in nl.index[r.clone()]
+                        .iter()
+                        .zip(&cg.xr[r.clone()])
+                        .zip(&hg[r])
+                        .zip(out.iter_mut())
+                    {
+                        let qm = quadratic_monomials(xr);
+                        // ε = F X + H p₂(X) − (x_j − x_i), per component.
+                        let d = x[j as usize] - xi;
+                        let mut h = Vec3::zeros();
+                        for a in 0..3 {
+                            let mut e =
+                                fi[(a, 0)] * xr.x + fi[(a, 1)] * xr.y + fi[(a, 2)] * xr.z - d[a];
+                            for c in 0..6 {
+                                e += hi[(a, c)] * qm[c];
+                            }
+                            h[a] = e * w;
+                        }
+                        *h_out = h;
+                        sum += h;
+                        si += h * xr.transpose();
+                        for (a, row) in q2.iter_mut().enumerate() {
+                            for (c, v) in row.iter_mut().enumerate() {
+                                *v += h[a] * qm[c];
+                            }
+                        }
+                    }
+                    *s = si;
+                    *s2 = SMatrix::<f64, 3, 6>::from_fn(|a, c| q2[a][c]);
+                    *hs = sum;
                 }
-                let mut q2 = SMatrix::<f64, 3, 6>::zeros();
-                let xi = x[i];
-                for q in nl.pairs(i) {
-                    let j = nl.index[q] as usize;
-                    let h = error_vector_quadratic(&f[i], &hq[i], &cg.xr[q], &xi, &x[j]) * hg[q];
-                    si += h * cg.xr[q].transpose();
-                    q2 += h * quadratic_monomials(&cg.xr[q]).transpose();
-                }
-                *s = si;
-                *s2 = q2;
             });
         let s = &fields.s;
         let s2 = &fields.s2;
+        let h_pair = &fields.h_pair;
+        let h_sum = &fields.h_sum;
         fields
             .force
             .par_iter_mut()
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(k, out)| {
-                let mut grad = -(s[k] * cg.c[k]) - s2[k] * cg.ce[k];
-                for e in nl.tr_start[k]..nl.tr_start[k + 1] {
-                    let q = nl.tr_pair[e] as usize;
-                    let i = nl.tr_owner[e] as usize;
-                    grad += s[i] * cg.b[q] + s2[i] * cg.e[q];
-                    grad -= error_vector_quadratic(&f[i], &hq[i], &cg.xr[q], &x[i], &x[k]) * hg[q];
-                }
-                let xk = x[k];
-                for q in nl.pairs(k) {
-                    let j = nl.index[q] as usize;
-                    grad += error_vector_quadratic(&f[k], &hq[k], &cg.xr[q], &xk, &x[j]) * hg[q];
+                let mut grad = h_sum[k] - s[k] * cg.c[k] - s2[k] * cg.ce[k];
+                let r = nl.tr_start[k]..nl.tr_start[k + 1];
+                for (&q, &i) in nl.tr_pair[r.clone()].iter().zip(&nl.tr_owner[r]) {
+                    let (q, i) = (q as usize, i as usize);
+                    let (s2i, e) = (&s2[i], &cg.e[q]);
+                    let mut t = s[i] * cg.b[q] - h_pair[q];
+                    for a in 0..3 {
+                        for c in 0..6 {
+                            t[a] += s2i[(a, c)] * e[c];
+                        }
+                    }
+                    grad += t;
                 }
                 *out = -grad;
             });

@@ -411,12 +411,37 @@ pub fn cantilever_speed(
     steps: usize,
     reuse_factor: bool,
 ) -> Result<CantileverSpeed, SphError> {
-    let set = ParticleSet::lattice([-0.5, 0.0, 0.0], [3.4, 0.5, 0.5], 0.05, Centering::Cell)?;
+    cantilever_speed_with(integrator, dt, steps, reuse_factor, false, 0.1)
+}
+
+/// [`cantilever_speed`], optionally with the second-order discretisation's gradient,
+/// support (2.5 spacings) and quadrature on the same particles (the price of accuracy),
+/// and hourglass weight `hourglass`.
+pub fn cantilever_speed_with(
+    integrator: Integrator,
+    dt: f64,
+    steps: usize,
+    reuse_factor: bool,
+    second_order: bool,
+    hourglass: f64,
+) -> Result<CantileverSpeed, SphError> {
+    let set = ParticleSet::lattice_general(
+        [-0.5, 0.0, 0.0],
+        [3.4, 0.5, 0.5],
+        [0.05; 3],
+        [Centering::Cell; 3],
+        second_order,
+    )?;
     let mut params = SphParams {
         integrator,
         gravity: [0.0, -9.81, 0.0],
         ..Default::default()
     };
+    if second_order {
+        params.gradient = GradientOrder::Quadratic;
+        params.support = Support::Spacings(2.5);
+    }
+    params.hourglass = hourglass;
     params.newton.reuse_factor = reuse_factor;
     let mut s = SphSolver::new(
         vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
