@@ -77,6 +77,7 @@ pub fn params(scene: &Scene) -> Result<MpmParams, SceneBuildError> {
         SceneWall::Separate => Wall::Separate,
     };
     p.wall_thickness = m.wall_thickness;
+    p.particle_pushout = m.particle_pushout;
     p.gravity = scene.simulation.gravity;
     p.cfl = scene.simulation.cfl;
     // Threads: the caller's rayon pool (`install`) decides.
@@ -234,6 +235,19 @@ mod tests {
     const SCENE: &str = include_str!("../../../scenes/bench_cube_small.toml");
 
     #[test]
+    fn particle_pushout_can_be_switched_off() {
+        let text = SCENE.replace("[mpm]\n", "[mpm]\nparticle_pushout = false\n");
+        assert_ne!(text, SCENE);
+        let scene = Scene::parse(&text, "pushout.toml").unwrap();
+        let s = build_typed::<f64>(&scene, &deform_materials::registry()).unwrap();
+        assert!(!s.params().particle_pushout);
+        let bad = SCENE.replace("[mpm]\n", "[mpm]\nparticle_pushout = 1\n");
+        let e = Scene::parse(&bad, "pushout.toml").unwrap_err().to_string();
+        assert!(e.starts_with("pushout.toml:"), "{e}");
+        assert!(e.contains("particle_pushout") || e.contains("bool"), "{e}");
+    }
+
+    #[test]
     fn bench_cube_scene_builds_the_bench_solver() {
         let scene = Scene::parse(SCENE, "bench_cube_small.toml").unwrap();
         let s = build_typed::<f64>(&scene, &deform_materials::registry()).unwrap();
@@ -241,6 +255,7 @@ mod tests {
         let p = s.params();
         assert_eq!((p.dx, p.wall_nodes(), p.cells()), (1.0 / 64.0, 3, [64; 3]));
         assert_eq!(p.wall, Wall::Separate);
+        assert!(p.particle_pushout, "the push-out is on by default");
         // Mass ρ (dx/2)³ per particle: the momentum per unit mass is the velocity.
         let d = s.diagnostics();
         let mass = 1000.0 * (1.0f64 / 128.0).powi(3) * 17576.0;

@@ -144,6 +144,12 @@ pub struct MpmSettings {
     /// Wall thickness, m (default 3 dx): nodes within round(wall_thickness / dx)
     /// nodes of a domain face are wall nodes.
     pub wall_thickness: f64,
+    /// Whether particles that crept into a moving collider are pushed back out after
+    /// each step (default true: no particle ends a step inside a tool). The push-out
+    /// does not change F, so under a sustained press it compacts the material near
+    /// the tool (`docs/validation.md`, compression case); `false` keeps the grid
+    /// contact alone, which keeps the volume measure.
+    pub particle_pushout: bool,
 }
 
 /// The domain walls' condition (`wall = "…"`).

@@ -91,6 +91,7 @@ pub(crate) struct RawMpm {
     pub flip_ratio: Option<S<f64>>,
     pub wall: Option<S<Wall>>,
     pub wall_thickness: Option<S<f64>>,
+    pub particle_pushout: Option<S<bool>>,
 }
 
 /// `[[material]]`: fixed keys plus the law's parameters flattened into the same table

@@ -341,6 +341,7 @@ fn mpm(ctx: &Ctx, m: &raw::RawMpm) -> Result<MpmSettings, SceneError> {
         flip_ratio: 0.95,
         wall: m.wall.as_ref().map_or(Wall::Separate, |w| *w.get_ref()),
         wall_thickness,
+        particle_pushout: m.particle_pushout.as_ref().is_none_or(|b| *b.get_ref()),
     };
     let n = settings.grid_nodes();
     let min_nodes = 2 * settings.wall_nodes() + 2;
