@@ -191,14 +191,7 @@ fn run_one(law: Arc<dyn Material<f64>>, end: f64, dx: f64) -> Result<Run, String
         // The force on the material: the right plate pulls it towards +x in tension.
         let p11 = 0.5 * (wrenches[1].force[0] - wrenches[0].force[0]) / area;
         let l = (readings[1].position[0] - readings[0].position[0]) / gauge0;
-        let c = stress_at(
-            law.as_ref(),
-            Mode::Uniaxial,
-            StressMeasure::Nominal,
-            l,
-            &mut lateral,
-        )
-        .map_err(|e| format!("curve at λ = {l}: {e:?}"))?;
+        let c = uniaxial_nominal(law.as_ref(), l, &mut lateral)?;
         trace.push((l, p11));
         n += 1;
         sum_l += l;
@@ -310,15 +303,19 @@ fn sph_one(law: &Arc<dyn Material<f64>>, target: f64) -> Result<(f64, f64, f64),
         }
     }
     let l = sum / n.max(1) as f64;
-    let c = stress_at(
-        law.as_ref(),
-        Mode::Uniaxial,
-        StressMeasure::Nominal,
-        l,
-        &mut lateral,
-    )
-    .map_err(|e| format!("curve at λ = {l}: {e:?}"))?;
+    let c = uniaxial_nominal(law.as_ref(), l, &mut lateral)?;
     Ok((l, p_applied, c))
+}
+
+/// `deform curves`' uniaxial nominal stress P11 (Pa) at stretch `l`, the lateral
+/// stretches solved from the guess `lateral` (updated).
+fn uniaxial_nominal(
+    law: &dyn Material<f64>,
+    l: f64,
+    lateral: &mut [f64; 2],
+) -> Result<f64, String> {
+    stress_at(law, Mode::Uniaxial, StressMeasure::Nominal, l, lateral)
+        .map_err(|e| format!("curve at λ = {l}: {e:?}"))
 }
 
 /// The stretches of the SPH load levels (tension only: the free–free bar, 5 widths
