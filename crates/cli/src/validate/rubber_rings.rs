@@ -131,8 +131,15 @@ fn run_one(dx: f64) -> Result<Outcome, String> {
     let (mut ke_min, mut psi_max) = (f64::INFINITY, 0.0f64);
     let (mut ke, mut psi) = (Vec::new(), Vec::new());
     let mut min_gap = f64::INFINITY;
-    let mut gap = |frame: &FrameData| {
-        for part in [&frame.position[..nl], &frame.position[nl..]] {
+    // From the solver's particle arrays (no frame: that would evaluate every stress);
+    // ids below `nl` are the left ring's.
+    let mut gap = |s: &MpmSolver<f64>| {
+        let p = s.particles();
+        let mut rings: [Vec<[f64; 3]>; 2] = [Vec::with_capacity(nl), Vec::with_capacity(nl)];
+        for (x, &id) in p.positions().iter().zip(p.ids()) {
+            rings[usize::from(id as usize >= nl)].push([x[0], x[1], x[2]]);
+        }
+        for part in &rings {
             if let Some(d) = min_pair_distance(part, h) {
                 min_gap = min_gap.min(d / h);
             }
@@ -148,14 +155,13 @@ fn run_one(dx: f64) -> Result<Outcome, String> {
         ke.push((s.time() * 1e3, d.kinetic_energy / e0));
         psi.push((s.time() * 1e3, d.elastic_energy / e0));
         if s.steps() % 50 == 0 {
-            s.frame(&mut frame);
-            gap(&frame);
+            gap(&s);
         }
     }
     let wall_s = t0.elapsed().as_secs_f64();
     let d = s.diagnostics();
+    gap(&s);
     s.frame(&mut frame);
-    gap(&frame);
     let vx: f64 = frame.velocity[..nl].iter().map(|v| v[0]).sum::<f64>() / nl as f64;
     Ok(Outcome {
         particles: s.particle_count(),
