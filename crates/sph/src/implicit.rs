@@ -43,7 +43,33 @@ use crate::error::SphError;
 use crate::forces::Model;
 use crate::solver::{Integrator, Kinematic, SphSolver};
 
+mod quasi_newton;
+
+use quasi_newton::{History, LaplacianFactor, QuasiNewton};
+
 const NONE: u32 = u32::MAX;
+
+/// How the implicit step minimises the incremental potential.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NonlinearMethod {
+    /// Newton with the SPD-projected assembled Hessian.
+    #[default]
+    Newton,
+    /// L-BFGS with a constant prefactorised scalar Laplacian as the initial inverse
+    /// Hessian (see `implicit/quasi_newton.rs`).
+    QuasiNewton,
+}
+
+impl NonlinearMethod {
+    /// Parses a scene name: `newton`, `quasi-newton`.
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "newton" => Some(NonlinearMethod::Newton),
+            "quasi-newton" => Some(NonlinearMethod::QuasiNewton),
+            _ => None,
+        }
+    }
+}
 
 /// Linear solver of the Newton systems.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -97,6 +123,10 @@ pub struct NewtonParams {
     pub reuse_factor: bool,
     /// Steps a reused factor may age before a step starts with a fresh one (default 10).
     pub refactor_steps: usize,
+    /// Newton or quasi-Newton (default Newton).
+    pub method: NonlinearMethod,
+    /// L-BFGS pairs kept by the quasi-Newton method (default 8).
+    pub lbfgs_history: usize,
 }
 
 impl Default for NewtonParams {
@@ -112,6 +142,8 @@ impl Default for NewtonParams {
             cholesky_max_dofs: 60_000,
             reuse_factor: false,
             refactor_steps: 10,
+            method: NonlinearMethod::Newton,
+            lbfgs_history: 8,
         }
     }
 }
@@ -141,6 +173,7 @@ pub struct ImplicitState {
     free: Vec<u32>,
     /// Column block l: ring (sorted free indices of the rows) `ring[ring_start[l]..]`.
     ring_start: Vec<usize>,
+    ring: Vec<u32>,
     /// Column block l: incident particles (i, local index of l in S_i).
     inc_start: Vec<usize>,
     inc: Vec<(u32, u32)>,
@@ -166,6 +199,8 @@ pub struct ImplicitState {
     /// Mass weight the stored factor was built with, and its age in steps (reuse).
     factor_weight: Option<f64>,
     factor_age: usize,
+    /// The quasi-Newton method's factor and pairs.
+    quasi_newton: Option<QuasiNewton>,
 }
 
 #[derive(Default)]
@@ -333,11 +368,13 @@ impl ImplicitState {
         }
         let nnz = row_idx.len();
         let symbolic = SymbolicSparseColMat::new_checked(3 * nf, 3 * nf, col_ptr, None, row_idx);
-        let want_cholesky = match params.linear {
-            LinearSolver::Cg => false,
-            LinearSolver::Cholesky => true,
-            LinearSolver::Auto => 3 * nf <= params.cholesky_max_dofs,
-        };
+        let quasi = params.method == NonlinearMethod::QuasiNewton;
+        let want_cholesky = !quasi
+            && match params.linear {
+                LinearSolver::Cg => false,
+                LinearSolver::Cholesky => true,
+                LinearSolver::Auto => 3 * nf <= params.cholesky_max_dofs,
+            };
         let mut cholesky = None;
         let mut l_values = Vec::new();
         let mut mem = None;
@@ -360,10 +397,11 @@ impl ImplicitState {
                 cholesky = Some(sym);
             }
         }
-        Ok(Self {
+        let mut st = Self {
             dof,
             free,
             ring_start,
+            ring,
             inc_start,
             inc,
             pos_start,
@@ -384,7 +422,15 @@ impl ImplicitState {
             cg: CgScratch::default(),
             factor_weight: None,
             factor_age: 0,
-        })
+            quasi_newton: None,
+        };
+        if quasi && nf > 0 {
+            st.quasi_newton = Some(QuasiNewton {
+                factor: LaplacianFactor::new(&st, model)?,
+                history: History::default(),
+            });
+        }
+        Ok(st)
     }
 
     /// Number of scalar unknowns.
@@ -397,9 +443,13 @@ impl ImplicitState {
         self.values.len()
     }
 
-    /// Non-zeros of the Cholesky factor, if factorising.
+    /// Non-zeros of the Cholesky factor, if factorising (the scalar Laplacian's with
+    /// the quasi-Newton method).
     pub fn factor_nonzeros(&self) -> Option<usize> {
-        self.cholesky.as_ref().map(|c| c.len_val())
+        match &self.quasi_newton {
+            Some(q) => Some(q.factor.factor_nonzeros()),
+            None => self.cholesky.as_ref().map(|c| c.len_val()),
+        }
     }
 
     /// Fills `values` with w_m M + K_el + K_hg at the tangents in `self.tangents`.
@@ -631,6 +681,14 @@ impl ImplicitState {
     }
 }
 
+/// x_i = base_i + s dx_i over the free particles (dx interleaved per free index).
+fn place(x: &mut [Vec3<f64>], base: &[Vec3<f64>], dx: &[f64], free: &[u32], s: f64) {
+    for (fi, &pi) in free.iter().enumerate() {
+        let i = pi as usize;
+        x[i] = base[i] + Vec3::new(dx[3 * fi], dx[3 * fi + 1], dx[3 * fi + 2]) * s;
+    }
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -650,13 +708,30 @@ pub fn project_psd(c: &Mat9<f64>) -> Mat9<f64> {
 impl SphSolver {
     /// Gradient of Φ over free dofs into `st.grad` (negated: rhs = −∇Φ) and Φ itself.
     fn potential(&mut self, st: &mut ImplicitState, w: f64, cd: f64, with_grad: bool) -> f64 {
+        self.potential_parts(st, w, cd, with_grad, true)
+    }
+
+    /// [`Self::potential`], the energy optional (NaN without it: the elastic energy is a
+    /// batch of its own, which a gradient-only line search does without).
+    fn potential_parts(
+        &mut self,
+        st: &mut ImplicitState,
+        w: f64,
+        cd: f64,
+        with_grad: bool,
+        with_energy: bool,
+    ) -> f64 {
         self.model
             .deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
         if with_grad {
             self.model
                 .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
         }
-        let (e_el, e_hg) = self.model.energy(&self.x, &self.fields);
+        let (e_el, e_hg) = if with_energy {
+            self.model.energy(&self.x, &self.fields)
+        } else {
+            (f64::NAN, 0.0)
+        };
         let mut phi = e_el + e_hg;
         let pens = self.penalty_terms();
         for (fi, &pi) in st.free.iter().enumerate() {
@@ -664,8 +739,10 @@ impl SphSolver {
             let m = self.model.mass[i];
             let dxt = self.x[i] - st.x_tilde[i];
             let dxn = self.x[i] - st.x_n[i];
+            // The load term relative to x_n (a constant shift of Φ within the step), so
+            // its round-off is the size of the step's change, not of f·x (line search).
             phi += 0.5 * w * m * dxt.norm_squared() + 0.5 * cd * m * dxn.norm_squared()
-                - self.f_ext[i].dot(&self.x[i]);
+                - self.f_ext[i].dot(&dxn);
             if with_grad {
                 let mut g = dxt * (w * m) + dxn * (cd * m) - self.fields.force[i] - self.f_ext[i];
                 for (f, _, _, _) in pens.iter().filter(|p| p.1 == i) {
@@ -727,40 +804,23 @@ impl SphSolver {
         r
     }
 
-    fn step_implicit_with(&mut self, st: &mut ImplicitState, dt: f64) -> Result<(), StepError> {
+    /// Minimises Φ by Newton from the current positions; `st.grad` holds −∇Φ on entry.
+    fn newton_solve(
+        &mut self,
+        st: &mut ImplicitState,
+        w: f64,
+        cd: f64,
+        mut phi: f64,
+    ) -> Result<NewtonStats, StepError> {
         let integ = self.params.integrator;
         let newton = self.params.newton.clone();
-        let beta = 0.25;
-        let gamma = 0.5;
-        let w = match integ {
-            Integrator::Newmark => 1.0 / (beta * dt * dt),
-            _ => 1.0 / (dt * dt),
-        };
-        let cd = self.params.damping / dt;
-        let t = self.time;
-        self.time_next = t + dt;
-        st.x_n.copy_from_slice(&self.x);
-        for i in 0..self.x.len() {
-            st.x_tilde[i] = self.x[i] + self.v[i] * dt;
-            if integ == Integrator::Newmark {
-                st.x_tilde[i] += self.a[i] * (dt * dt * (0.5 - beta));
-            }
-        }
-        self.apply_kinematics(t, dt);
-        self.external_forces(t + dt);
-        for &pi in &st.free {
-            let i = pi as usize;
-            // Initial guess: the inertial prediction (x_n + dt v_n for backward Euler).
-            self.x[i] = st.x_n[i] + self.v[i] * dt;
-        }
-        let mut stats = crate::implicit::NewtonStats::default();
+        let mut stats = NewtonStats::default();
         let mut r0 = 0.0;
         let max_it = if integ == Integrator::Linearised {
             1
         } else {
             newton.max_iterations
         };
-        let mut phi = self.potential(st, w, cd, true);
         let reuse = newton.reuse_factor && st.cholesky.is_some();
         if reuse {
             st.factor_age += 1;
@@ -844,17 +904,9 @@ impl SphSolver {
             let slope = -dot(&st.dx, &st.grad);
             st.x_trial.copy_from_slice(&self.x);
             let mut s = 1.0;
-            let apply =
-                |x: &mut [Vec3<f64>], base: &[Vec3<f64>], dx: &[f64], free: &[u32], s: f64| {
-                    for (fi, &pi) in free.iter().enumerate() {
-                        let i = pi as usize;
-                        x[i] = base[i] + Vec3::new(dx[3 * fi], dx[3 * fi + 1], dx[3 * fi + 2]) * s;
-                    }
-                };
             let do_ls = newton.line_search && integ != Integrator::Linearised;
             loop {
-                let (x, base) = (&mut self.x, &st.x_trial);
-                apply(x, base, &st.dx, &st.free, s);
+                place(&mut self.x, &st.x_trial, &st.dx, &st.free, s);
                 if !do_ls {
                     break;
                 }
@@ -869,6 +921,49 @@ impl SphSolver {
             }
             phi = self.potential(st, w, cd, true);
         }
+        Ok(stats)
+    }
+
+    fn step_implicit_with(&mut self, st: &mut ImplicitState, dt: f64) -> Result<(), StepError> {
+        let integ = self.params.integrator;
+        let newton = self.params.newton.clone();
+        let beta = 0.25;
+        let gamma = 0.5;
+        let w = match integ {
+            Integrator::Newmark => 1.0 / (beta * dt * dt),
+            _ => 1.0 / (dt * dt),
+        };
+        let cd = self.params.damping / dt;
+        let t = self.time;
+        self.time_next = t + dt;
+        st.x_n.copy_from_slice(&self.x);
+        for i in 0..self.x.len() {
+            st.x_tilde[i] = self.x[i] + self.v[i] * dt;
+            if integ == Integrator::Newmark {
+                st.x_tilde[i] += self.a[i] * (dt * dt * (0.5 - beta));
+            }
+        }
+        self.apply_kinematics(t, dt);
+        self.external_forces(t + dt);
+        let quasi =
+            newton.method == NonlinearMethod::QuasiNewton && integ != Integrator::Linearised;
+        for &pi in &st.free {
+            let i = pi as usize;
+            // Initial guess: the inertial prediction x_n + dt v_n; the quasi-Newton
+            // method, which converges linearly, starts from the constant-acceleration
+            // one with Newmark (about 12× smaller residual on the cantilever).
+            self.x[i] = st.x_n[i] + self.v[i] * dt;
+            if quasi && integ == Integrator::Newmark {
+                self.x[i] += self.a[i] * (0.5 * dt * dt);
+            }
+        }
+        let stats = if quasi {
+            self.potential_parts(st, w, cd, true, false);
+            self.quasi_newton_solve(st, w, cd)?
+        } else {
+            let phi = self.potential(st, w, cd, true);
+            self.newton_solve(st, w, cd, phi)?
+        };
         self.stats.newton = stats;
         self.stats.total_newton_iterations += stats.iterations as u64;
         if !stats.converged && newton.fail_on_no_convergence {

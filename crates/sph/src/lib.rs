@@ -42,7 +42,7 @@ pub mod validation;
 
 pub use boundary::{Contact, Load, Prescribed, Probe, Region};
 pub use error::SphError;
-pub use implicit::{LinearSolver, NewtonParams, NewtonStats};
+pub use implicit::{LinearSolver, NewtonParams, NewtonStats, NonlinearMethod};
 pub use kernel::KernelKind;
 pub use particles::{Centering, ParticleSet};
 pub use solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, StepStats, Support};

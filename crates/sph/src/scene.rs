@@ -12,7 +12,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
 use crate::corrected_gradient::GradientOrder;
 use crate::error::SphError;
-use crate::implicit::LinearSolver;
+use crate::implicit::{LinearSolver, NonlinearMethod};
 use crate::kernel::KernelKind;
 use crate::particles::{Centering, ParticleSet};
 use crate::solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, Support};
@@ -217,6 +217,26 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
     }
     if let Some(b) = s.reuse_factorisation {
         p.newton.reuse_factor = b;
+    }
+    if let Some(m) = &s.nonlinear_solver {
+        p.newton.method = NonlinearMethod::from_name(m).ok_or_else(|| {
+            bad(
+                s,
+                "nonlinear_solver",
+                format!("is `{m}`; expected \"newton\" or \"quasi-newton\""),
+            )
+        })?;
+        if p.newton.method == NonlinearMethod::QuasiNewton && p.integrator == Integrator::Linearised
+        {
+            return Err(bad(
+                s,
+                "nonlinear_solver",
+                "\"quasi-newton\" needs integrator \"backward-euler\" or \"newmark\" (the linearised scheme is one Newton solve)",
+            ));
+        }
+    }
+    if let Some(m) = s.lbfgs_history {
+        p.newton.lbfgs_history = m;
     }
     if let Some(g) = &s.gradient {
         p.gradient = GradientOrder::from_name(g).ok_or_else(|| {

@@ -10,6 +10,7 @@ use deform_core::Material;
 use crate::boundary::{Probe, Region};
 use crate::corrected_gradient::GradientOrder;
 use crate::error::SphError;
+use crate::implicit::NewtonParams;
 use crate::particles::{Centering, ParticleSet};
 use crate::solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, Support};
 
@@ -400,6 +401,8 @@ pub struct CantileverSpeed {
     pub time: f64,
     /// Linear solver in use: `cholesky (factor nnz …)`, `cg`, or `—` (explicit).
     pub linear: String,
+    /// Tip deflection after each timed step, m.
+    pub tip_history: Vec<f64>,
 }
 
 /// Speed on the cantilever of `shared/BENCH.md` (3.9 × 0.5 × 0.5 m at 0.05 m,
@@ -425,6 +428,24 @@ pub fn cantilever_speed_with(
     second_order: bool,
     hourglass: f64,
 ) -> Result<CantileverSpeed, SphError> {
+    let newton = NewtonParams {
+        reuse_factor,
+        ..Default::default()
+    };
+    cantilever_run(integrator, dt, 5, steps, newton, second_order, hourglass)
+}
+
+/// The BENCH.md cantilever with Newton settings `newton`: `warmup` untimed steps, then
+/// `steps` timed ones (the first-order discretisation unless `second_order`).
+pub fn cantilever_run(
+    integrator: Integrator,
+    dt: f64,
+    warmup: usize,
+    steps: usize,
+    newton: NewtonParams,
+    second_order: bool,
+    hourglass: f64,
+) -> Result<CantileverSpeed, SphError> {
     let set = ParticleSet::lattice_general(
         [-0.5, 0.0, 0.0],
         [3.4, 0.5, 0.5],
@@ -442,7 +463,7 @@ pub fn cantilever_speed_with(
         params.support = Support::Spacings(2.5);
     }
     params.hourglass = hourglass;
-    params.newton.reuse_factor = reuse_factor;
+    params.newton = newton;
     let mut s = SphSolver::new(
         vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
         params,
@@ -460,15 +481,19 @@ pub fn cantilever_speed_with(
         }
         Ok(())
     };
-    for _ in 0..5 {
+    for _ in 0..warmup {
         step(&mut s, false)?;
     }
     let it0 = s.stats().total_newton_iterations;
-    let start = std::time::Instant::now();
+    let mut tip_history = Vec::with_capacity(steps);
+    let mut wall = 0.0;
     for _ in 0..steps {
+        let start = std::time::Instant::now();
         step(&mut s, true)?;
+        wall += start.elapsed().as_secs_f64();
+        s.probe_readings(&mut r);
+        tip_history.push(r[0].position[1] - y0);
     }
-    let wall = start.elapsed().as_secs_f64();
     s.probe_readings(&mut r);
     let n = s.particle_count() as f64;
     let k = steps as f64;
@@ -491,6 +516,7 @@ pub fn cantilever_speed_with(
         tip: r[0].position[1] - y0,
         time: s.time(),
         linear,
+        tip_history,
     })
 }
 

@@ -89,7 +89,7 @@ fn sph_errors_are_located() {
             + 1;
         (line, col)
     };
-    let cases: [(&str, &str, &str, &str); 8] = [
+    let cases: [(&str, &str, &str, &str); 10] = [
         // (replace, by, the value that must be pointed at, words of the message)
         (
             "spacing = 0.01",
@@ -114,6 +114,18 @@ fn sph_errors_are_located() {
             "integrator = \"leapfrog\"",
             "\"leapfrog\"",
             "`sph.integrator` is `leapfrog`",
+        ),
+        (
+            "integrator = \"symplectic-euler\"",
+            "integrator = \"newmark\"\nnonlinear_solver = \"bfgs\"",
+            "\"bfgs\"",
+            "`sph.nonlinear_solver` is `bfgs`",
+        ),
+        (
+            "integrator = \"symplectic-euler\"",
+            "integrator = \"linearised\"\nnonlinear_solver = \"quasi-newton\"",
+            "\"quasi-newton\"",
+            "needs integrator \"backward-euler\" or \"newmark\"",
         ),
         (
             "quadrature = \"corrected\"",

@@ -17,6 +17,8 @@
 //! damping = 0.0                   # mass-proportional damping, 1/s
 //! newton_tolerance = 1e-6         # relative residual of Newton
 //! reuse_factorisation = false     # modified Newton: keep the Cholesky factor while it contracts
+//! nonlinear_solver = "newton"     # newton (default) | quasi-newton (L-BFGS, prefactorised Laplacian)
+//! lbfgs_history = 8               # L-BFGS pairs of the quasi-Newton solver
 //! initial_deformation = [[1.002, 0, 0], [0, 1, 0], [0, 0, 1]]
 //! [[sph.fixed]]
 //! min = [-1, -1, -1]
@@ -168,6 +170,10 @@ pub struct SphSection {
     /// Reuse the Cholesky factor across Newton iterations and steps, refreshing it when
     /// convergence slows (modified Newton; default false).
     pub reuse_factorisation: Option<bool>,
+    /// How the implicit step is minimised: `newton` or `quasi-newton`.
+    pub nonlinear_solver: Option<String>,
+    /// L-BFGS pairs kept by the quasi-Newton solver.
+    pub lbfgs_history: Option<usize>,
     /// Initial uniform deformation F0 of every body (rows), applied about
     /// `initial_deformation_anchor` to every non-fixed particle.
     pub initial_deformation: Option<[[f64; 3]; 3]>,
@@ -221,6 +227,8 @@ pub struct RawSphSection {
     cg_tolerance: Option<Spanned<f64>>,
     line_search: Option<Spanned<bool>>,
     reuse_factorisation: Option<Spanned<bool>>,
+    nonlinear_solver: Option<Spanned<String>>,
+    lbfgs_history: Option<Spanned<usize>>,
     initial_deformation: Option<Spanned<[[f64; 3]; 3]>>,
     initial_deformation_anchor: Option<Spanned<[f64; 3]>>,
     velocity_profile: Option<Spanned<SphVelocityProfile>>,
@@ -337,6 +345,14 @@ impl From<RawSphSection> for SphSection {
         if let Some(v) = r.reuse_factorisation {
             spans.insert("reuse_factorisation".to_string(), v.span());
             s.reuse_factorisation = Some(v.into_inner());
+        }
+        if let Some(v) = r.nonlinear_solver {
+            spans.insert("nonlinear_solver".to_string(), v.span());
+            s.nonlinear_solver = Some(v.into_inner());
+        }
+        if let Some(v) = r.lbfgs_history {
+            spans.insert("lbfgs_history".to_string(), v.span());
+            s.lbfgs_history = Some(v.into_inner());
         }
         if let Some(v) = r.initial_deformation {
             spans.insert("initial_deformation".to_string(), v.span());
