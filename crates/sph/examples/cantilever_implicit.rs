@@ -1,10 +1,10 @@
 //! The implicit BENCH.md cantilever (Newmark, dt 2e-3) for profiling and tuning:
-//! `cantilever_implicit [method] [steps] [tolerance] [history] [max-iterations]` with
-//! method `newton`, `newton-reuse` or `quasi-newton` (default), 5 warm-up steps, then
-//! `steps` timed ones. With `compare` as the sixth argument, the tip trajectory is
-//! compared with a converged run (quasi-Newton to 1e-9, which agrees with Newton to
-//! round-off on the first steps).
-use deform_sph::validation::cantilever_run;
+//! `cantilever_implicit [method] [steps] [tolerance] [history] [max-iterations] [compare]`
+//! with method `newton`, `newton-reuse` or `quasi-newton` (default); 5 warm-up steps,
+//! then `steps` timed ones. With `compare`, the tip trajectory is compared with the
+//! converged one (`validation::cantilever_solver_error`). `BE=1` in the environment:
+//! backward Euler instead of Newmark.
+use deform_sph::validation::{cantilever_run, cantilever_solver_error};
 use deform_sph::{Integrator, NewtonParams, NonlinearMethod};
 
 fn main() {
@@ -21,45 +21,42 @@ fn main() {
     if let Some(m) = arg(5).and_then(|s| s.parse().ok()) {
         newton.max_iterations = m;
     }
+    let integrator = if std::env::var("BE").is_ok() {
+        Integrator::BackwardEuler
+    } else {
+        Integrator::Newmark
+    };
     match method.as_str() {
         "newton" => {}
         "newton-reuse" => newton.reuse_factor = true,
         _ => newton.method = NonlinearMethod::QuasiNewton,
     }
-    let r = cantilever_run(Integrator::Newmark, 2e-3, 5, steps, newton, false, 0.1).unwrap();
-    let mut short = r.clone();
-    short.tip_history.clear();
-    println!("{short:?}");
+    let print = |r: &deform_sph::validation::CantileverSpeed| {
+        println!(
+            "{:.0} ns per particle-step, {:.2} wall s per simulated s, {:.2} iterations and {:.2} factorisations per step, tip {:.6} m at {:.3} s, {}",
+            r.ns_per_particle_step,
+            r.wall_per_simulated_s,
+            r.newton_per_step,
+            r.factorisations_per_step,
+            r.tip,
+            r.time,
+            r.linear
+        )
+    };
     if arg(6).is_some_and(|a| a == "compare") {
-        let path = format!("/tmp/cantilever_reference_{steps}.txt");
-        let reference: Vec<f64> = match std::fs::read_to_string(&path) {
-            Ok(s) => s.lines().map(|l| l.parse().unwrap()).collect(),
-            Err(_) => {
-                let reference = NewtonParams {
-                    tolerance: 1e-9,
-                    max_iterations: 100,
-                    method: NonlinearMethod::QuasiNewton,
-                    ..Default::default()
-                };
-                let r = cantilever_run(Integrator::Newmark, 2e-3, 5, steps, reference, false, 0.1)
-                    .unwrap();
-                let text: Vec<String> = r.tip_history.iter().map(|v| format!("{v:e}")).collect();
-                std::fs::write(&path, text.join("\n")).unwrap();
-                r.tip_history
-            }
-        };
-        let scale = reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let dev = r
+        let (r, reference, dev) = cantilever_solver_error(integrator, newton, steps).unwrap();
+        print(&r);
+        let scale = reference
             .tip_history
             .iter()
-            .zip(&reference)
-            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            .fold(0.0f64, |a, v| a.max(v.abs()));
         println!(
-            "tip at the end {:.6} m (reference {:.6}), largest deviation {:.3e} m = {:.4} % of the largest deflection",
-            r.tip_history.last().unwrap(),
-            reference.last().unwrap(),
-            dev,
+            "reference tip {:.6} m; largest tip deviation {dev:.3e} m = {:.4} % of the largest deflection",
+            reference.tip,
             100.0 * dev / scale
         );
+    } else {
+        let r = cantilever_run(integrator, 2e-3, 5, steps, newton, false, 0.1).unwrap();
+        print(&r);
     }
 }

@@ -520,6 +520,34 @@ pub fn cantilever_run(
     })
 }
 
+/// How far the implicit cantilever's tip trajectory (`integrator` at dt = 2e−3, the
+/// [`cantilever_run`] set-up) with Newton settings `newton` lies from the converged one
+/// of the same integrator:
+/// (the run, the reference run, the largest tip deviation over the `steps` timed steps,
+/// m). The reference is the quasi-Newton solver at tolerance 1e−7 (1e−9 is below the
+/// round-off floor of this 7800-particle Φ), which agrees with Newton to round-off
+/// (test `quasi_newton_reaches_the_newton_solution`) and is cheaper.
+pub fn cantilever_solver_error(
+    integrator: Integrator,
+    newton: NewtonParams,
+    steps: usize,
+) -> Result<(CantileverSpeed, CantileverSpeed, f64), SphError> {
+    let run = cantilever_run(integrator, 2e-3, 5, steps, newton, false, 0.1)?;
+    let reference = NewtonParams {
+        tolerance: 1e-7,
+        max_iterations: 100,
+        method: crate::implicit::NonlinearMethod::QuasiNewton,
+        ..Default::default()
+    };
+    let reference = cantilever_run(integrator, 2e-3, 5, steps, reference, false, 0.1)?;
+    let deviation = run
+        .tip_history
+        .iter()
+        .zip(&reference.tip_history)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    Ok((run, reference, deviation))
+}
+
 /// Outcome of [`plastic_squeeze`].
 #[derive(Clone, Debug)]
 pub struct SqueezeResult {

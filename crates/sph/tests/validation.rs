@@ -122,9 +122,25 @@ fn cantilever_speed_report() {
     let r = cantilever_speed(Integrator::SymplecticEuler, 1e-4, 100, false).unwrap();
     eprintln!("explicit dt 1e-4: {r:?}");
     for reuse in [true, false] {
-        let r = cantilever_speed(Integrator::Newmark, 2e-3, 5, reuse).unwrap();
+        let mut r = cantilever_speed(Integrator::Newmark, 2e-3, 5, reuse).unwrap();
+        r.tip_history.clear();
         eprintln!("newmark dt 2e-3 reuse {reuse}: {r:?}");
     }
+    let quasi = deform_sph::NewtonParams {
+        method: deform_sph::NonlinearMethod::QuasiNewton,
+        tolerance: 0.01,
+        ..Default::default()
+    };
+    let (mut r, reference, dev) =
+        deform_sph::validation::cantilever_solver_error(Integrator::Newmark, quasi, 100).unwrap();
+    r.tip_history.clear();
+    let largest = reference
+        .tip_history
+        .iter()
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    eprintln!(
+        "newmark dt 2e-3 quasi-Newton tolerance 0.01: {r:?}; largest tip deviation {dev:.3e} m of {largest:.4} m"
+    );
 }
 
 /// The report's "fail miserably" case: point sets of 162, 1016 and 2025 particles

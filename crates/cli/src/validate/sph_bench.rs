@@ -5,8 +5,10 @@
 
 use std::fmt::Write as _;
 
-use deform_sph::validation::{bar4000, bar_wave, cantilever_speed};
-use deform_sph::{Integrator, KernelKind};
+use deform_sph::validation::{
+    bar4000, bar_wave, cantilever_run, cantilever_solver_error, cantilever_speed,
+};
+use deform_sph::{Integrator, KernelKind, NewtonParams, NonlinearMethod};
 
 /// One SPH sweep configuration.
 #[derive(Clone, Copy, Debug)]
@@ -74,31 +76,73 @@ pub fn run_config(cfg: &SphBarConfig) -> Result<(f64, f64, usize, usize), String
         .map_err(|e| e.to_string())
 }
 
-/// The cantilever speed table (markdown) and its JSON.
+/// The cantilever speed table (markdown) and its JSON: explicit, Newton with a reused
+/// factor, full Newton, and the quasi-Newton solver at tolerance 0.01 (0.1 diverges
+/// within the 2 s of the scene), whose tip trajectory over 250 steps is also compared
+/// with the converged one.
 pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::Value) {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| integrator | dt (s) | timed steps | ns per particle-step | wall s per simulated s | Newton iterations per step | factorisations per step | tip deflection at the end (m) | linear solver |"
+        "| integrator | dt (s) | timed steps | ns per particle-step | wall s per simulated s | Newton iterations per step | factorisations per step | tip deflection at the end (m) | largest tip deviation from the converged trajectory / largest deflection | linear solver |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     let mut json = Vec::new();
-    for (integrator, dt, steps, reuse) in [
-        (Integrator::SymplecticEuler, 1e-4, 200usize, false),
-        (Integrator::Newmark, 2e-3, 10, true),
-        (Integrator::Newmark, 2e-3, 3, false),
+    let quasi = NewtonParams {
+        method: NonlinearMethod::QuasiNewton,
+        tolerance: 0.01,
+        ..Default::default()
+    };
+    let reuse = NewtonParams {
+        reuse_factor: true,
+        ..Default::default()
+    };
+    for (name, integrator, dt, steps, newton) in [
+        (
+            "symplectic-euler",
+            Integrator::SymplecticEuler,
+            1e-4,
+            200usize,
+            None,
+        ),
+        (
+            "newmark (reused factor)",
+            Integrator::Newmark,
+            2e-3,
+            20,
+            Some(reuse),
+        ),
+        (
+            "newmark",
+            Integrator::Newmark,
+            2e-3,
+            3,
+            Some(NewtonParams::default()),
+        ),
+        (
+            "newmark (quasi-Newton, tolerance 0.01)",
+            Integrator::Newmark,
+            2e-3,
+            250,
+            Some(quasi),
+        ),
     ] {
-        let name = if reuse {
-            format!("{} (reused factor)", integrator.name())
-        } else {
-            integrator.name().to_string()
-        };
         progress(&format!("cantilever {name} dt {dt}"));
-        match cantilever_speed(integrator, dt, steps, reuse) {
-            Ok(r) => {
+        let quasi = newton
+            .as_ref()
+            .is_some_and(|n| n.method == NonlinearMethod::QuasiNewton);
+        let result = match newton {
+            Some(n) if quasi => cantilever_solver_error(integrator, n, steps)
+                .map(|(r, reference, dev)| (r, Some(dev / reference.tip.abs()))),
+            Some(n) => cantilever_run(integrator, dt, 5, steps, n, false, 0.1).map(|r| (r, None)),
+            None => cantilever_speed(integrator, dt, steps, false).map(|r| (r, None)),
+        };
+        match result {
+            Ok((r, deviation)) => {
+                let dev = deviation.map_or("—".to_string(), |d| format!("{:.3} %", d * 100.0));
                 let _ = writeln!(
                     md,
-                    "| {name} | {dt:e} | {steps} | {:.0} | {:.2} | {:.2} | {:.2} | {:.5} | {} |",
+                    "| {name} | {dt:e} | {steps} | {:.0} | {:.2} | {:.2} | {:.2} | {:.5} | {dev} | {} |",
                     r.ns_per_particle_step,
                     r.wall_per_simulated_s,
                     r.newton_per_step,
@@ -113,10 +157,14 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
                     "newton_iterations_per_step": r.newton_per_step,
                     "factorisations_per_step": r.factorisations_per_step,
                     "tip_deflection_m": r.tip, "simulated_s": r.time, "linear_solver": r.linear,
+                    "tip_deviation_relative": deviation,
                 }));
             }
             Err(e) => {
-                let _ = writeln!(md, "| {name} | {dt:e} | {steps} | failed: {e} | | | | | |");
+                let _ = writeln!(
+                    md,
+                    "| {name} | {dt:e} | {steps} | failed: {e} | | | | | | |"
+                );
             }
         }
     }
