@@ -46,10 +46,7 @@ fn main() {
     if arg(6).is_some_and(|a| a == "compare") {
         let (r, reference, dev) = cantilever_solver_error(integrator, newton, steps).unwrap();
         print(&r);
-        let scale = reference
-            .tip_history
-            .iter()
-            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let scale = reference.largest_deflection();
         println!(
             "reference tip {:.6} m; largest tip deviation {dev:.3e} m = {:.4} % of the largest deflection",
             reference.tip,

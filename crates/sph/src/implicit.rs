@@ -45,7 +45,7 @@ use crate::solver::{Integrator, Kinematic, SphSolver};
 
 mod quasi_newton;
 
-use quasi_newton::{History, LaplacianFactor, QuasiNewton};
+use quasi_newton::{LaplacianFactor, QuasiNewton};
 
 const NONE: u32 = u32::MAX;
 
@@ -409,11 +409,12 @@ impl ImplicitState {
             diag_pos,
             hg,
             symbolic,
-            values: vec![0.0; nnz],
+            // The quasi-Newton method never assembles the block Hessian.
+            values: vec![0.0; if quasi { 0 } else { nnz }],
             cholesky,
             l_values,
             mem,
-            tangents: vec![Mat9::zeros(); n],
+            tangents: vec![Mat9::zeros(); if quasi { 0 } else { n }],
             grad: vec![0.0; 3 * nf],
             dx: vec![0.0; 3 * nf],
             x_n: vec![Vec3::zeros(); n],
@@ -425,10 +426,7 @@ impl ImplicitState {
             quasi_newton: None,
         };
         if quasi && nf > 0 {
-            st.quasi_newton = Some(QuasiNewton {
-                factor: LaplacianFactor::new(&st, model)?,
-                history: History::default(),
-            });
+            st.quasi_newton = Some(QuasiNewton::new(LaplacianFactor::new(&st, model)?));
         }
         Ok(st)
     }
@@ -440,7 +438,7 @@ impl ImplicitState {
 
     /// Stored non-zeros of the system matrix (both triangles).
     pub fn nonzeros(&self) -> usize {
-        self.values.len()
+        self.symbolic.row_idx().len()
     }
 
     /// Non-zeros of the Cholesky factor, if factorising (the scalar Laplacian's with

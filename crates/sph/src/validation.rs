@@ -405,6 +405,13 @@ pub struct CantileverSpeed {
     pub tip_history: Vec<f64>,
 }
 
+impl CantileverSpeed {
+    /// Largest |tip deflection| over the timed steps, m.
+    pub fn largest_deflection(&self) -> f64 {
+        self.tip_history.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    }
+}
+
 /// Speed on the cantilever of `shared/BENCH.md` (3.9 × 0.5 × 0.5 m at 0.05 m,
 /// 7800 particles, 10 fixed layers, E = 5e6, ν = 0.33, ρ = 1000, gravity): `steps` steps
 /// of `dt` after 5 warm-up steps, with `reuse_factor` (implicit: modified Newton).

@@ -134,10 +134,7 @@ fn cantilever_speed_report() {
     let (mut r, reference, dev) =
         deform_sph::validation::cantilever_solver_error(Integrator::Newmark, quasi, 100).unwrap();
     r.tip_history.clear();
-    let largest = reference
-        .tip_history
-        .iter()
-        .fold(0.0f64, |a, v| a.max(v.abs()));
+    let largest = reference.largest_deflection();
     eprintln!(
         "newmark dt 2e-3 quasi-Newton tolerance 0.01: {r:?}; largest tip deviation {dev:.3e} m of {largest:.4} m"
     );

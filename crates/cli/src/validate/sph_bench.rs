@@ -133,7 +133,7 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             .is_some_and(|n| n.method == NonlinearMethod::QuasiNewton);
         let result = match newton {
             Some(n) if quasi => cantilever_solver_error(integrator, n, steps)
-                .map(|(r, reference, dev)| (r, Some(dev / reference.tip.abs()))),
+                .map(|(r, reference, dev)| (r, Some(dev / reference.largest_deflection()))),
             Some(n) => cantilever_run(integrator, dt, 5, steps, n, false, 0.1).map(|r| (r, None)),
             None => cantilever_speed(integrator, dt, steps, false).map(|r| (r, None)),
         };

@@ -9,8 +9,8 @@
 //! P = (w + c/dt) M + Σ_i κ_i V_i Dᵢᵀ D_i + K_hg,
 //!
 //! with D_i the scalar corrected-gradient operator of particle i (the one Newton's
-//! Hessian uses), κ_i a stiffness of particle i's law at rest (the mean diagonal of its
-//! rest tangent ∂P/∂F) and K_hg the hourglass Hessian, which is already a scalar times
+//! Hessian uses), κ_i the P-wave modulus of particle i's law (λ + 2μ for isotropic
+//! laws; 0.5–1.5 × gave the same iteration counts on the cantilever ±1) and K_hg the hourglass Hessian, which is already a scalar times
 //! I₃. P ⊗ I₃ is the exact Hessian of an isotropic "Laplacian" material, so it does not
 //! change when the body rotates: factorised once (faer sparse Cholesky), it stays a good
 //! model of the true Hessian however far the body turns, and each iteration costs one
@@ -303,7 +303,9 @@ impl SphSolver {
             let n = st.grad.len();
             let mut stats = NewtonStats::default();
             let r0 = dot(&st.grad, &st.grad).sqrt().max(f64::MIN_POSITIVE);
-            let (mut g_old, mut step) = (vec![0.0; n], vec![0.0; n]);
+            let (g_old, step) = (&mut qn.g_old, &mut qn.step);
+            g_old.resize(n, 0.0);
+            step.resize(n, 0.0);
             loop {
                 let r = dot(&st.grad, &st.grad).sqrt();
                 stats.relative_residual = r / r0;
@@ -331,6 +333,8 @@ impl SphSolver {
                 // dx near the minimiser, so Φ decreased), without evaluating Φ; else
                 // Armijo on Φ decides, and s halves when both fail.
                 let mut s = 1.0;
+                // Φ at the start of the search, evaluated only if the gradient test fails.
+                let mut start = None;
                 loop {
                     place(&mut self.x, &st.x_trial, &st.dx, &st.free, s);
                     self.potential_parts(st, w, cd, true, false);
@@ -341,10 +345,10 @@ impl SphSolver {
                     if finite && dot(&st.grad, &st.dx).abs() <= 0.5 * slope.abs() {
                         break;
                     }
-                    let start = {
+                    let start = *start.get_or_insert_with(|| {
                         place(&mut self.x, &st.x_trial, &st.dx, &st.free, 0.0);
                         self.potential_parts(st, w, cd, false, true)
-                    };
+                    });
                     place(&mut self.x, &st.x_trial, &st.dx, &st.free, s);
                     let phi = self.potential_parts(st, w, cd, true, true);
                     if finite && phi.is_finite() && phi <= start + 1e-4 * s * slope {
@@ -358,7 +362,7 @@ impl SphSolver {
                     *v = st.dx[k] * s;
                 }
                 g_old.iter_mut().zip(&st.grad).for_each(|(o, g)| *o -= g);
-                qn.history.push(&step, &g_old, newton.lbfgs_history);
+                qn.history.push(step, g_old, newton.lbfgs_history);
             }
             Ok(stats)
         })();
@@ -371,4 +375,18 @@ impl SphSolver {
 pub(crate) struct QuasiNewton {
     pub(crate) factor: LaplacianFactor,
     pub(crate) history: History,
+    /// Scratch of an iteration: the previous −∇Φ, then y; the step s.
+    g_old: Vec<f64>,
+    step: Vec<f64>,
+}
+
+impl QuasiNewton {
+    pub(crate) fn new(factor: LaplacianFactor) -> Self {
+        Self {
+            factor,
+            history: History::default(),
+            g_old: Vec::new(),
+            step: Vec::new(),
+        }
+    }
 }
