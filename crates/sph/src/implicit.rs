@@ -44,6 +44,7 @@ use crate::forces::Model;
 use crate::solver::{Integrator, Kinematic, SphSolver};
 
 mod quasi_newton;
+mod supernodal;
 
 use quasi_newton::{LaplacianFactor, QuasiNewton};
 
@@ -98,7 +99,9 @@ impl LinearSolver {
 /// Newton settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NewtonParams {
-    /// Convergence when ‖∇Φ‖₂ ≤ tolerance × ‖∇Φ at the first iterate‖₂ (default 1e−6).
+    /// Convergence when ‖∇Φ‖₂ ≤ tolerance × ‖∇Φ at the first iterate‖₂ (default 1e−6;
+    /// the quasi-Newton method's reference is at least ‖f_ext‖₂ over the free
+    /// particles, see `implicit/quasi_newton.rs`).
     pub tolerance: f64,
     /// Most Newton iterations per step (default 25); more is a `NoConvergence` error
     /// only when `fail_on_no_convergence` is set, else the step is accepted.
@@ -687,8 +690,23 @@ fn place(x: &mut [Vec3<f64>], base: &[Vec3<f64>], dx: &[f64], free: &[u32], s: f
     }
 }
 
+/// aᵀb with eight partial sums (a single running sum is one dependent add per element
+/// and does not vectorise).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0.0f64; 8];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
 }
 
 /// Projects a symmetric 9×9 matrix to its positive semi-definite part.
@@ -949,7 +967,9 @@ impl SphSolver {
             let i = pi as usize;
             // Initial guess: the inertial prediction x_n + dt v_n; the quasi-Newton
             // method, which converges linearly, starts from the constant-acceleration
-            // one with Newmark (about 12× smaller residual on the cantilever).
+            // one with Newmark (about 12× smaller residual on the cantilever). Starting
+            // it from x_n instead, where the forces are known, saves a force evaluation
+            // but was 3–10× less accurate for the same work (tip of the cantilever).
             self.x[i] = st.x_n[i] + self.v[i] * dt;
             if quasi && integ == Integrator::Newmark {
                 self.x[i] += self.a[i] * (0.5 * dt * dt);

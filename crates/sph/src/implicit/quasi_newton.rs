@@ -18,37 +18,48 @@
 //! model misses (Poisson coupling, the material's nonlinearity, the geometric stiffness)
 //! is learnt by the L-BFGS pairs (s, y), kept across steps because the Hessian changes
 //! little from one step to the next.
+//!
+//! Convergence: ‖∇Φ‖ ≤ tolerance × max(‖∇Φ(x⁰)‖, ‖f_ext‖) over the free particles, x⁰
+//! the predictor; the load term keeps a body coming to rest under a load from chasing
+//! round-off.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Side};
 
 use deform_core::solver::StepError;
 
+use super::supernodal;
 use super::{dot, member, place, ImplicitState, NewtonStats, NONE};
 use crate::error::SphError;
 use crate::forces::Model;
 use crate::solver::SphSolver;
 
-/// The factorised scalar matrix P (see the module text).
+/// The factorised scalar matrix P (see the module text), in single precision: P is
+/// only the model Hessian H₀, so f32's 1e−7 relative round-off is far below what
+/// L-BFGS corrects anyway, and reading a factor half the size halves the solve
+/// (3.9 → 2.0 ms on the cantilever).
 pub(crate) struct LaplacianFactor {
     symbolic: SymbolicSparseColMat<usize>,
-    /// κ-weighted Laplacian plus hourglass part, without the mass term.
+    /// κ-weighted Laplacian plus hourglass part, without the mass term (assembled in
+    /// f64, rounded once to f32 with the mass term added).
     stiffness: Vec<f64>,
     /// Ring position of each column's diagonal entry.
     diag: Vec<usize>,
-    values: Vec<f64>,
+    values: Vec<f32>,
     cholesky: SymbolicCholesky<usize>,
-    l_values: Vec<f64>,
+    l_values: Vec<f32>,
     mem: MemBuffer,
+    /// Scratch of the supernodal solves (one per thread).
+    local: (Vec<f32>, Vec<f32>),
     /// Mass weight w + c/dt the numeric factor holds (None: not factorised).
     weight: Option<f64>,
     /// Right-hand sides, column-major nf × 3.
-    rhs: Vec<f64>,
+    rhs: Vec<f32>,
 }
 
 impl LaplacianFactor {
@@ -120,12 +131,13 @@ impl LaplacianFactor {
         .map_err(|e| SphError::Linear(format!("{e:?}")))?;
         let par = faer::get_global_parallelism();
         let req = cholesky
-            .factorize_numeric_llt_scratch::<f64>(par, Default::default())
-            .or(cholesky.solve_in_place_scratch::<f64>(3, par));
+            .factorize_numeric_llt_scratch::<f32>(par, Default::default())
+            .or(cholesky.solve_in_place_scratch::<f32>(3, par));
         Ok(Self {
             values: vec![0.0; stiffness.len()],
             l_values: vec![0.0; cholesky.len_val()],
             mem: MemBuffer::new(req),
+            local: (Vec::new(), Vec::new()),
             symbolic,
             stiffness,
             diag,
@@ -145,14 +157,18 @@ impl LaplacianFactor {
         if self.weight == Some(weight) {
             return Ok(());
         }
-        self.values.copy_from_slice(&self.stiffness);
+        let mut values = self.stiffness.clone();
         for (l, &p) in free.iter().enumerate() {
-            self.values[self.diag[l]] += weight * model.mass[p as usize];
+            values[self.diag[l]] += weight * model.mass[p as usize];
         }
+        self.values
+            .iter_mut()
+            .zip(&values)
+            .for_each(|(o, v)| *o = *v as f32);
         let par = faer::get_global_parallelism();
         let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
         self.cholesky
-            .factorize_numeric_llt::<f64>(
+            .factorize_numeric_llt::<f32>(
                 &mut self.l_values,
                 a,
                 Side::Lower,
@@ -169,24 +185,51 @@ impl LaplacianFactor {
     /// v ← (P ⊗ I₃)⁻¹ v for v interleaved (3 per free particle).
     fn apply(&mut self, v: &mut [f64]) {
         let nf = v.len() / 3;
+        if let (SymbolicCholeskyRaw::Supernodal(sn), Some(perm)) =
+            (self.cholesky.raw(), self.cholesky.perm())
+        {
+            // The factor's own substitution (module `supernodal`), x on one thread and
+            // y, z on the other. One thread solving all three is as fast alone, but
+            // the idle one then wakes late for the gradient that follows: the split
+            // made the cantilever's gradient 2.6 instead of 3.1 ms (measured with
+            // faer's solve, sequential against split).
+            let (fwd, inv) = perm.arrays();
+            for (i, &f) in fwd.iter().enumerate() {
+                for a in 0..3 {
+                    self.rhs[a * nf + i] = v[3 * f + a] as f32;
+                }
+            }
+            let (x, yz) = self.rhs.split_at_mut(nf);
+            let (y, z) = yz.split_at_mut(nf);
+            let values = &self.l_values;
+            let (l1, l2) = (&mut self.local.0, &mut self.local.1);
+            rayon::join(
+                || supernodal::solve_llt(sn, values, &mut [x], l1),
+                || supernodal::solve_llt(sn, values, &mut [y, z], l2),
+            );
+            for (l, &p) in inv.iter().enumerate() {
+                for a in 0..3 {
+                    v[3 * l + a] = self.rhs[a * nf + p] as f64;
+                }
+            }
+            return;
+        }
+        // A small or unpermuted factor: faer's solve.
         for l in 0..nf {
             for a in 0..3 {
-                self.rhs[a * nf + l] = v[3 * l + a];
+                self.rhs[a * nf + l] = v[3 * l + a] as f32;
             }
         }
-        // Sequential: the parallel solve is no faster on this factor (measured) and
-        // wakes the pool for every supernode.
-        let par = faer::Par::Seq;
-        let llt = LltRef::<'_, usize, f64>::new(&self.cholesky, &self.l_values);
+        let llt = LltRef::<'_, usize, f32>::new(&self.cholesky, &self.l_values);
         llt.solve_in_place_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(&mut self.rhs, nf, 3),
-            par,
+            faer::Par::Seq,
             MemStack::new(&mut self.mem),
         );
         for l in 0..nf {
             for a in 0..3 {
-                v[3 * l + a] = self.rhs[a * nf + l];
+                v[3 * l + a] = self.rhs[a * nf + l] as f64;
             }
         }
     }
@@ -302,7 +345,16 @@ impl SphSolver {
                 .map_err(StepError::NoConvergence)?;
             let n = st.grad.len();
             let mut stats = NewtonStats::default();
-            let r0 = dot(&st.grad, &st.grad).sqrt().max(f64::MIN_POSITIVE);
+            let load = st
+                .free
+                .iter()
+                .map(|&p| self.f_ext[p as usize].norm_squared())
+                .sum::<f64>()
+                .sqrt();
+            let r0 = dot(&st.grad, &st.grad)
+                .sqrt()
+                .max(load)
+                .max(f64::MIN_POSITIVE);
             let (g_old, step) = (&mut qn.g_old, &mut qn.step);
             g_old.resize(n, 0.0);
             step.resize(n, 0.0);
@@ -328,10 +380,13 @@ impl SphSolver {
                 }
                 g_old.copy_from_slice(&st.grad);
                 st.x_trial.copy_from_slice(&self.x);
-                // Gradient-first line search: the step is taken when the directional
-                // derivative shrank, |∇Φ(x + s dx)ᵀdx| ≤ ½ |∇Φ(x)ᵀdx| (Φ is convex along
-                // dx near the minimiser, so Φ decreased), without evaluating Φ; else
-                // Armijo on Φ decides, and s halves when both fail.
+                // Gradient-first line search: the step is taken, without evaluating Φ,
+                // when the approximate Armijo condition of Hager & Zhang (2005, SIAM J.
+                // Optim. 16(1)) holds, ∇Φ(x + s dx)ᵀdx ≤ (1 − 2δ) |∇Φ(x)ᵀdx| with
+                // δ = 0.1: the quadratic model of Φ along dx then predicts a decrease of
+                // at least δ s |slope| (a step that stopped short, with the derivative
+                // still negative, always passes); else Armijo on Φ decides, and s
+                // halves when both fail.
                 let mut s = 1.0;
                 // Φ at the start of the search, evaluated only if the gradient test fails.
                 let mut start = None;
@@ -342,7 +397,8 @@ impl SphSolver {
                         break;
                     }
                     let finite = st.grad.iter().all(|v| v.is_finite());
-                    if finite && dot(&st.grad, &st.dx).abs() <= 0.5 * slope.abs() {
+                    // st.grad is −∇Φ.
+                    if finite && -dot(&st.grad, &st.dx) <= 0.8 * slope.abs() {
                         break;
                     }
                     let start = *start.get_or_insert_with(|| {
