@@ -15,6 +15,16 @@ use deform_sph::{
 /// E = 1e5, ν = 0.3, ρ = 1000, clamped over x < 0, gravity: soft enough to swing
 /// through a large rotation in a second.
 fn cantilever(integrator: Integrator, newton: NewtonParams, hourglass: f64) -> SphSolver {
+    damped_cantilever(integrator, newton, hourglass, 0.0)
+}
+
+/// [`cantilever`] with mass-proportional damping `damping` (1/s).
+fn damped_cantilever(
+    integrator: Integrator,
+    newton: NewtonParams,
+    hourglass: f64,
+    damping: f64,
+) -> SphSolver {
     let set =
         ParticleSet::lattice([-0.1, 0.0, 0.0], [1.2, 0.2, 0.2], 0.05, Centering::Cell).unwrap();
     SphSolver::new(
@@ -25,6 +35,7 @@ fn cantilever(integrator: Integrator, newton: NewtonParams, hourglass: f64) -> S
             newton,
             support: Support::Spacings(2.0),
             gravity: [0.0, -9.81, 0.0],
+            damping,
             ..Default::default()
         },
         Boundary {
@@ -137,6 +148,47 @@ fn quasi_newton_is_stable_through_a_large_rotation() {
     );
     assert!(tn.y < -0.3, "a large deflection: {tn:?}");
     assert!((tq - tn).norm() < 1e-2 * tn.norm(), "{tq:?} vs {tn:?}");
+}
+
+/// A body coming to rest under its load: the residual of the predictor vanishes with
+/// the velocity, so a tolerance relative to it alone would chase round-off to the
+/// iteration limit; relative to at least ‖f_ext‖ (the weight) the steps near rest
+/// converge in a few iterations, and the beam hangs where a tightly converged run
+/// (1e−9 of the load) puts it.
+#[test]
+fn quasi_newton_at_rest_converges_against_the_load() {
+    let quasi = |tolerance| NewtonParams {
+        tolerance,
+        max_iterations: 200,
+        method: NonlinearMethod::QuasiNewton,
+        ..Default::default()
+    };
+    let mut q = damped_cantilever(Integrator::BackwardEuler, quasi(1e-3), 0.1, 5.0);
+    let mut tight = damped_cantilever(Integrator::BackwardEuler, quasi(1e-9), 0.1, 5.0);
+    let mut last = Vec::new();
+    for k in 0..300 {
+        q.step(2e-2).unwrap();
+        tight.step(2e-2).unwrap();
+        if k >= 280 {
+            last.push(q.stats().newton);
+        }
+    }
+    let speed = q.velocities().iter().fold(0.0f64, |a, v| a.max(v.norm()));
+    let worst = last.iter().map(|s| s.iterations).max().unwrap();
+    let gap = largest_difference(&q, &tight);
+    let sag = q.positions()[..]
+        .iter()
+        .zip(q.rest_positions())
+        .fold(0.0f64, |a, (x, x0)| a.max((x - x0).norm()));
+    eprintln!(
+        "at rest (largest speed {speed:.2e} m/s, sag {sag:.3} m): most iterations in the last 20 steps {worst}, all converged {}, largest distance from the tight run {gap:.2e} m",
+        last.iter().all(|s| s.converged)
+    );
+    assert!(speed < 1e-3, "not at rest: {speed:e} m/s");
+    assert!(sag > 0.1, "no sag under the weight: {sag} m");
+    assert!(last.iter().all(|s| s.converged), "{last:?}");
+    assert!(worst <= 3, "{last:?}");
+    assert!(gap < 1e-3 * sag, "{gap:e} m from the tight run");
 }
 
 /// `nonlinear_solver` and `lbfgs_history` from a scene (bad values: `scenes.rs`,

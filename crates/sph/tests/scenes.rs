@@ -24,6 +24,7 @@ fn sph_scenes_build_and_step() {
         "clamped_bar_long.toml",
         "clamped_bar_bend.toml",
         "cantilever.toml",
+        "cantilever_backward_euler.toml",
     ] {
         let scene = load(name);
         let mut s =
@@ -32,7 +33,7 @@ fn sph_scenes_build_and_step() {
             deform_core::scene::TimeStep::Fixed(dt) => dt,
             deform_core::scene::TimeStep::Auto => scene.simulation.cfl * s.stable_dt(),
         };
-        let n = if name == "cantilever.toml" { 1 } else { 3 };
+        let n = if name.starts_with("cantilever") { 1 } else { 3 };
         for _ in 0..n {
             s.step(dt).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
@@ -46,7 +47,7 @@ fn sph_scenes_build_and_step() {
         if name.starts_with("clamped") {
             assert_eq!(s.particle_count(), 1275);
         }
-        if name == "cantilever.toml" {
+        if name.starts_with("cantilever") {
             assert_eq!(s.particle_count(), 7800);
         }
     }

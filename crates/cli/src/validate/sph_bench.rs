@@ -77,9 +77,11 @@ pub fn run_config(cfg: &SphBarConfig) -> Result<(f64, f64, usize, usize), String
 }
 
 /// The cantilever speed table (markdown) and its JSON: explicit, Newton with a reused
-/// factor, full Newton, and the quasi-Newton solver at tolerance 0.01 (0.1 diverges
-/// within the 2 s of the scene), whose tip trajectory over 250 steps is also compared
-/// with the converged one.
+/// factor, full Newton, and the quasi-Newton solver with Newmark at tolerance 0.01
+/// (0.1 diverges: Newmark does not damp what an inexact solve leaves) and with backward
+/// Euler at 0.1. The quasi-Newton tip trajectories over 500 steps (1 s, through the
+/// largest deflection at 0.96 s) are compared with the converged ones of the same
+/// integrator.
 pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::Value) {
     let mut md = String::new();
     let _ = writeln!(
@@ -88,9 +90,9 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
     let mut json = Vec::new();
-    let quasi = NewtonParams {
+    let quasi = |tolerance| NewtonParams {
         method: NonlinearMethod::QuasiNewton,
-        tolerance: 0.01,
+        tolerance,
         ..Default::default()
     };
     let reuse = NewtonParams {
@@ -123,8 +125,15 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             "newmark (quasi-Newton, tolerance 0.01)",
             Integrator::Newmark,
             2e-3,
-            250,
-            Some(quasi),
+            500,
+            Some(quasi(0.01)),
+        ),
+        (
+            "backward-euler (quasi-Newton, tolerance 0.1)",
+            Integrator::BackwardEuler,
+            2e-3,
+            500,
+            Some(quasi(0.1)),
         ),
     ] {
         progress(&format!("cantilever {name} dt {dt}"));
