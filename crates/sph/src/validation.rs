@@ -443,8 +443,37 @@ pub fn cantilever_speed_with(
 }
 
 /// The BENCH.md cantilever with Newton settings `newton`: `warmup` untimed steps, then
-/// `steps` timed ones (the first-order discretisation unless `second_order`).
+/// `steps` timed ones (the first-order discretisation unless `second_order`). It runs
+/// inside a pool of the default size (the machine's cores) as `deform run` does, so the
+/// calling thread is one of the workers and shares each parallel loop instead of
+/// waiting for the pool to wake.
 pub fn cantilever_run(
+    integrator: Integrator,
+    dt: f64,
+    warmup: usize,
+    steps: usize,
+    newton: NewtonParams,
+    second_order: bool,
+    hourglass: f64,
+) -> Result<CantileverSpeed, SphError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .build()
+        .map_err(|e| SphError::Scene(format!("cannot start the worker threads: {e}")))?;
+    pool.install(|| {
+        cantilever_run_here(
+            integrator,
+            dt,
+            warmup,
+            steps,
+            newton,
+            second_order,
+            hourglass,
+        )
+    })
+}
+
+/// [`cantilever_run`] on the calling thread's pool.
+fn cantilever_run_here(
     integrator: Integrator,
     dt: f64,
     warmup: usize,
