@@ -99,9 +99,9 @@ impl LinearSolver {
 /// Newton settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NewtonParams {
-    /// Convergence when ‖∇Φ‖₂ ≤ tolerance × ‖∇Φ at the first iterate‖₂ (default 1e−6;
-    /// the quasi-Newton method's reference is at least ‖f_ext‖₂ over the free
-    /// particles, see `implicit/quasi_newton.rs`).
+    /// Convergence when ‖∇Φ‖₂ ≤ tolerance × max(‖∇Φ at the first iterate‖₂, ‖f_ext‖₂
+    /// over the free particles) (default 1e−6): the load floor keeps a body at rest
+    /// under a load from chasing round-off.
     pub tolerance: f64,
     /// Most Newton iterations per step (default 25); more is a `NoConvergence` error
     /// only when `fail_on_no_convergence` is set, else the step is accepted.
@@ -760,17 +760,48 @@ impl SphSolver {
             phi += 0.5 * w * m * dxt.norm_squared() + 0.5 * cd * m * dxn.norm_squared()
                 - self.f_ext[i].dot(&dxn);
             if with_grad {
-                let mut g = dxt * (w * m) + dxn * (cd * m) - self.fields.force[i] - self.f_ext[i];
-                for (f, _, _, _) in pens.iter().filter(|p| p.1 == i) {
-                    g -= f;
-                }
+                let g = dxt * (w * m) + dxn * (cd * m) - self.fields.force[i] - self.f_ext[i];
                 st.grad[3 * fi..3 * fi + 3].copy_from_slice((-g).as_slice());
             }
         }
-        for (_, _, e, _) in &pens {
+        // Penalty terms: −∇ of ½ k φ² is the contact force on the particle (one pass
+        // over the contacts, not over contacts × particles).
+        for (f, i, e, _) in &pens {
             phi += e;
+            if with_grad {
+                let l = st.dof[*i] as usize;
+                for a in 0..3 {
+                    st.grad[3 * l + a] += f[a];
+                }
+            }
         }
         phi
+    }
+
+    /// ‖f_ext‖₂ over the free particles: the floor of the convergence reference, so a
+    /// body coming to rest under a load, whose first residual vanishes with its
+    /// velocity, does not chase round-off (test
+    /// `quasi_newton_at_rest_converges_against_the_load`; `contact.rs` for Newton).
+    pub(super) fn load_norm(&self, st: &ImplicitState) -> f64 {
+        st.free
+            .iter()
+            .map(|&p| self.f_ext[p as usize].norm_squared())
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// The penalty contact force on the body from each collider at the current
+    /// positions (the implicit steps' reading of `collider_force`).
+    fn record_penalty_forces(&mut self) {
+        if self.params.contact != Contact::Penalty || self.colliders.is_empty() {
+            return;
+        }
+        self.collider_force
+            .iter_mut()
+            .for_each(|f| *f = Vec3::zeros());
+        for (f, _, _, c) in self.penalty_terms() {
+            self.collider_force[c] += f;
+        }
     }
 
     /// Penalty contact at the end-of-step time: (force, particle, energy, collider,
@@ -848,7 +879,7 @@ impl SphSolver {
         loop {
             let r = dot(&st.grad, &st.grad).sqrt();
             if stats.iterations == 0 {
-                r0 = r.max(f64::MIN_POSITIVE);
+                r0 = r.max(self.load_norm(st)).max(f64::MIN_POSITIVE);
             }
             if reuse && r > 0.5 * r_prev {
                 // The old factor no longer contracts fast enough: refresh it.
@@ -1009,6 +1040,7 @@ impl SphSolver {
             self.model
                 .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
         }
+        self.record_penalty_forces();
         // Projection colliders act after the solve too.
         if self.params.contact == Contact::Projection && !self.colliders.is_empty() {
             self.project_colliders(t + dt, dt);

@@ -345,15 +345,9 @@ impl SphSolver {
                 .map_err(StepError::NoConvergence)?;
             let n = st.grad.len();
             let mut stats = NewtonStats::default();
-            let load = st
-                .free
-                .iter()
-                .map(|&p| self.f_ext[p as usize].norm_squared())
-                .sum::<f64>()
-                .sqrt();
             let r0 = dot(&st.grad, &st.grad)
                 .sqrt()
-                .max(load)
+                .max(self.load_norm(st))
                 .max(f64::MIN_POSITIVE);
             let (g_old, step) = (&mut qn.g_old, &mut qn.step);
             g_old.resize(n, 0.0);
