@@ -690,23 +690,30 @@ fn place(x: &mut [Vec3<f64>], base: &[Vec3<f64>], dx: &[f64], free: &[u32], s: f
     }
 }
 
-/// aᵀb with eight partial sums (a single running sum is one dependent add per element
-/// and does not vectorise).
+/// aᵀb with eight partial sums.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca
+    dot_lanes::<f64, 8>(a, b)
+}
+
+/// aᵀb with `L` partial sums: a single running sum is one dependent add per element
+/// and does not vectorise.
+fn dot_lanes<T, const L: usize>(a: &[T], b: &[T]) -> T
+where
+    T: Copy + Default + std::ops::Add<Output = T> + std::ops::Mul<Output = T>,
+{
+    let (ca, cb) = (a.chunks_exact(L), b.chunks_exact(L));
+    let tail = ca
         .remainder()
         .iter()
         .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    let mut acc = [0.0f64; 8];
+        .fold(T::default(), |s, (x, y)| s + *x * *y);
+    let mut acc = [T::default(); L];
     for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
+        for k in 0..L {
+            acc[k] = acc[k] + x[k] * y[k];
         }
     }
-    acc.iter().sum::<f64>() + tail
+    acc.iter().fold(T::default(), |s, v| s + *v) + tail
 }
 
 /// Projects a symmetric 9×9 matrix to its positive semi-definite part.
@@ -788,20 +795,6 @@ impl SphSolver {
             .map(|&p| self.f_ext[p as usize].norm_squared())
             .sum::<f64>()
             .sqrt()
-    }
-
-    /// The penalty contact force on the body from each collider at the current
-    /// positions (the implicit steps' reading of `collider_force`).
-    fn record_penalty_forces(&mut self) {
-        if self.params.contact != Contact::Penalty || self.colliders.is_empty() {
-            return;
-        }
-        self.collider_force
-            .iter_mut()
-            .for_each(|f| *f = Vec3::zeros());
-        for (f, _, _, c) in self.penalty_terms() {
-            self.collider_force[c] += f;
-        }
     }
 
     /// Penalty contact at the end-of-step time: (force, particle, energy, collider,
@@ -1040,6 +1033,7 @@ impl SphSolver {
             self.model
                 .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
         }
+        // The colliders' reported forces at the end of the step.
         self.record_penalty_forces();
         // Projection colliders act after the solve too.
         if self.params.contact == Contact::Projection && !self.colliders.is_empty() {

@@ -594,16 +594,26 @@ impl SphSolver {
 
     /// Adds penalty contact forces (explicit steps) to `f_ext` and the collider totals.
     fn add_penalty_forces(&mut self) {
+        for (f, i, _, _) in self.record_penalty_forces() {
+            self.f_ext[i] += f;
+        }
+    }
+
+    /// Sets each collider's reported force to the sum of its penalty forces on the body
+    /// at the current positions, and returns the penalty terms
+    /// ([`Self::penalty_terms`]; nothing without penalty contact or colliders).
+    pub(crate) fn record_penalty_forces(&mut self) -> Vec<(Vec3<f64>, usize, f64, usize)> {
         if self.params.contact != Contact::Penalty || self.colliders.is_empty() {
-            return;
+            return Vec::new();
         }
         self.collider_force
             .iter_mut()
             .for_each(|f| *f = Vec3::zeros());
-        for (f, i, _, c) in self.penalty_terms() {
-            self.f_ext[i] += f;
-            self.collider_force[c] += f;
+        let terms = self.penalty_terms();
+        for (f, _, _, c) in &terms {
+            self.collider_force[*c] += *f;
         }
+        terms
     }
 
     /// Velocity of a prescribed region at time t, m/s.

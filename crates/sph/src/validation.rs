@@ -459,100 +459,79 @@ pub fn cantilever_run(
     let pool = rayon::ThreadPoolBuilder::new()
         .build()
         .map_err(|e| SphError::Scene(format!("cannot start the worker threads: {e}")))?;
-    pool.install(|| {
-        cantilever_run_here(
-            integrator,
-            dt,
-            warmup,
-            steps,
-            newton,
+    pool.install(move || {
+        let set = ParticleSet::lattice_general(
+            [-0.5, 0.0, 0.0],
+            [3.4, 0.5, 0.5],
+            [0.05; 3],
+            [Centering::Cell; 3],
             second_order,
-            hourglass,
-        )
-    })
-}
-
-/// [`cantilever_run`] on the calling thread's pool.
-fn cantilever_run_here(
-    integrator: Integrator,
-    dt: f64,
-    warmup: usize,
-    steps: usize,
-    newton: NewtonParams,
-    second_order: bool,
-    hourglass: f64,
-) -> Result<CantileverSpeed, SphError> {
-    let set = ParticleSet::lattice_general(
-        [-0.5, 0.0, 0.0],
-        [3.4, 0.5, 0.5],
-        [0.05; 3],
-        [Centering::Cell; 3],
-        second_order,
-    )?;
-    let mut params = SphParams {
-        integrator,
-        gravity: [0.0, -9.81, 0.0],
-        ..Default::default()
-    };
-    if second_order {
-        params.gradient = GradientOrder::Quadratic;
-        params.support = Support::Spacings(2.5);
-    }
-    params.hourglass = hourglass;
-    params.newton = newton;
-    let mut s = SphSolver::new(
-        vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
-        params,
-        fixed_free(0.0, 3.35),
-    )?;
-    let mut r = Vec::new();
-    s.probe_readings(&mut r);
-    let y0 = r[0].position[1];
-    let (mut fact, mut cg) = (0usize, 0usize);
-    let mut step = |s: &mut SphSolver, count: bool| -> Result<(), SphError> {
-        s.step(dt).map_err(|e| SphError::Scene(e.to_string()))?;
-        if count {
-            fact += s.stats().newton.factorisations;
-            cg += s.stats().newton.cg_iterations;
+        )?;
+        let mut params = SphParams {
+            integrator,
+            gravity: [0.0, -9.81, 0.0],
+            ..Default::default()
+        };
+        if second_order {
+            params.gradient = GradientOrder::Quadratic;
+            params.support = Support::Spacings(2.5);
         }
-        Ok(())
-    };
-    for _ in 0..warmup {
-        step(&mut s, false)?;
-    }
-    let it0 = s.stats().total_newton_iterations;
-    let mut tip_history = Vec::with_capacity(steps);
-    let mut wall = 0.0;
-    for _ in 0..steps {
-        let start = std::time::Instant::now();
-        step(&mut s, true)?;
-        wall += start.elapsed().as_secs_f64();
+        params.hourglass = hourglass;
+        params.newton = newton;
+        let mut s = SphSolver::new(
+            vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
+            params,
+            fixed_free(0.0, 3.35),
+        )?;
+        let mut r = Vec::new();
         s.probe_readings(&mut r);
-        tip_history.push(r[0].position[1] - y0);
-    }
-    s.probe_readings(&mut r);
-    let n = s.particle_count() as f64;
-    let k = steps as f64;
-    let linear = match s.implicit.as_ref() {
-        None => "—".to_string(),
-        Some(st) => match st.factor_nonzeros() {
-            Some(nnz) => format!(
-                "cholesky (factor {nnz} non-zeros, matrix {})",
-                st.nonzeros()
-            ),
-            None => format!("cg (matrix {} non-zeros)", st.nonzeros()),
-        },
-    };
-    Ok(CantileverSpeed {
-        ns_per_particle_step: wall * 1e9 / (k * n),
-        wall_per_simulated_s: wall / (k * dt),
-        newton_per_step: (s.stats().total_newton_iterations - it0) as f64 / k,
-        factorisations_per_step: fact as f64 / k,
-        cg_per_step: cg as f64 / k,
-        tip: r[0].position[1] - y0,
-        time: s.time(),
-        linear,
-        tip_history,
+        let y0 = r[0].position[1];
+        let (mut fact, mut cg) = (0usize, 0usize);
+        let mut step = |s: &mut SphSolver, count: bool| -> Result<(), SphError> {
+            s.step(dt).map_err(|e| SphError::Scene(e.to_string()))?;
+            if count {
+                fact += s.stats().newton.factorisations;
+                cg += s.stats().newton.cg_iterations;
+            }
+            Ok(())
+        };
+        for _ in 0..warmup {
+            step(&mut s, false)?;
+        }
+        let it0 = s.stats().total_newton_iterations;
+        let mut tip_history = Vec::with_capacity(steps);
+        let mut wall = 0.0;
+        for _ in 0..steps {
+            let start = std::time::Instant::now();
+            step(&mut s, true)?;
+            wall += start.elapsed().as_secs_f64();
+            s.probe_readings(&mut r);
+            tip_history.push(r[0].position[1] - y0);
+        }
+        s.probe_readings(&mut r);
+        let n = s.particle_count() as f64;
+        let k = steps as f64;
+        let linear = match s.implicit.as_ref() {
+            None => "—".to_string(),
+            Some(st) => match st.factor_nonzeros() {
+                Some(nnz) => format!(
+                    "cholesky (factor {nnz} non-zeros, matrix {})",
+                    st.nonzeros()
+                ),
+                None => format!("cg (matrix {} non-zeros)", st.nonzeros()),
+            },
+        };
+        Ok(CantileverSpeed {
+            ns_per_particle_step: wall * 1e9 / (k * n),
+            wall_per_simulated_s: wall / (k * dt),
+            newton_per_step: (s.stats().total_newton_iterations - it0) as f64 / k,
+            factorisations_per_step: fact as f64 / k,
+            cg_per_step: cg as f64 / k,
+            tip: r[0].position[1] - y0,
+            time: s.time(),
+            linear,
+            tip_history,
+        })
     })
 }
 

@@ -157,14 +157,14 @@ impl LaplacianFactor {
         if self.weight == Some(weight) {
             return Ok(());
         }
-        let mut values = self.stiffness.clone();
-        for (l, &p) in free.iter().enumerate() {
-            values[self.diag[l]] += weight * model.mass[p as usize];
-        }
         self.values
             .iter_mut()
-            .zip(&values)
+            .zip(&self.stiffness)
             .for_each(|(o, v)| *o = *v as f32);
+        for (l, &p) in free.iter().enumerate() {
+            let d = self.diag[l];
+            self.values[d] = (self.stiffness[d] + weight * model.mass[p as usize]) as f32;
+        }
         let par = faer::get_global_parallelism();
         let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
         self.cholesky

@@ -12,6 +12,8 @@
 
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 
+use super::dot_lanes;
+
 /// Solves L Lᵀ x = b in place for each column of `cols` (length n each, in the
 /// factor's own, permuted, order). `local` is scratch, resized as needed.
 pub(crate) fn solve_llt<const K: usize>(
@@ -69,7 +71,7 @@ pub(crate) fn solve_llt<const K: usize>(
             let lj = &l[j * nrows..(j + 1) * nrows];
             for c in 0..K {
                 let loc = &mut local[c * nrows..(c + 1) * nrows];
-                let sum = dot16(&lj[j + 1..], &loc[j + 1..]);
+                let sum = dot_lanes::<f32, 16>(&lj[j + 1..], &loc[j + 1..]);
                 loc[j] = (loc[j] - sum) / lj[j];
             }
         }
@@ -96,24 +98,6 @@ fn gather<const K: usize>(
             *o = col[i];
         }
     }
-}
-
-/// aᵀb with sixteen partial sums, so the loop vectorises.
-fn dot16(a: &[f32], b: &[f32]) -> f32 {
-    let (ca, cb) = (a.chunks_exact(16), b.chunks_exact(16));
-    let tail: f32 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    let mut acc = [0.0f32; 16];
-    for (x, y) in ca.zip(cb) {
-        for t in 0..16 {
-            acc[t] += x[t] * y[t];
-        }
-    }
-    acc.iter().sum::<f32>() + tail
 }
 
 /// The K sub-slices `[offset, offset + n)` of the K consecutive blocks of `nrows` in
