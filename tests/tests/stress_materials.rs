@@ -1,4 +1,4 @@
-//! Stress tests of every built-in constitutive law (issue 6, `shared/DESIGN.md` §5):
+//! Stress tests of every built-in constitutive law (issue 6, `docs/reference-cases.md`):
 //! random deformation gradients F = R₁ diag(s) R₂ᵀ with principal stretches drawn
 //! log-uniformly in 10⁻³…10³, also with det F < 0 (the smallest stretch negated) and
 //! at det F = 0, through every sample parameter set of `deform_materials::samples()`,

@@ -149,7 +149,7 @@ pub fn run(
         _ => 0,
     });
     // Fixed dt: exactly n = round(end_time / dt) steps of dt (no shortened last step,
-    // so the discrete answers of `shared/BENCH.md` hold).
+    // so the discrete answers of `docs/reference-cases.md` hold).
     // (A resumed run counts the steps already taken; real-time mode picks dt itself.)
     let fixed_steps = match sim.dt {
         TimeStep::Fixed(_) if sim.realtime => None,

@@ -1,5 +1,5 @@
 //! `deform run` end to end: the files it writes, the exact free-fall answer of
-//! `shared/BENCH.md`, a run that goes unstable, Ctrl-C, and the built-in default scene.
+//! `docs/reference-cases.md`, a run that goes unstable, Ctrl-C, and the built-in default scene.
 
 mod common;
 use common::*;
@@ -79,7 +79,7 @@ region = { shape = "box", min = [0.4, 0.59, 0.4], max = [0.6, 0.6, 0.6] }
     assert_eq!(header, expected);
     assert_eq!(rows.len(), 500);
 
-    // Free fall (BENCH.md): after k steps v_y = −1 − k dt g, mean y = 0.5 − dt (k + g dt k(k+1)/2).
+    // Free fall (docs/reference-cases.md): after k steps v_y = −1 − k dt g, mean y = 0.5 − dt (k + g dt k(k+1)/2).
     let (dt, g) = (1e-4, 9.81);
     let mass = 1000.0 * (1.0f64 / 128.0).powi(3) * 17576.0;
     for r in &rows {

@@ -1,6 +1,6 @@
 //! # deform-materials
 //!
-//! The built-in constitutive laws of deform (`shared/DESIGN.md` §2), one model per
+//! The built-in constitutive laws of deform (`docs/conventions.md`), one model per
 //! file, each implementing [`deform_core::Material`] generically over the scalar:
 //!
 //! * [`elastic`]: `linear`, `stvk`, `neo-hookean`, `neo-hookean-j`,

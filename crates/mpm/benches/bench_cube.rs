@@ -1,4 +1,4 @@
-//! Criterion bench of the `shared/BENCH.md` bench cube: time per step of the small and
+//! Criterion bench of the `docs/reference-cases.md` bench cube: time per step of the small and
 //! big cube, f64 and f32, 1 and 2 threads (50 warm-up steps first). Divide the reported
 //! time per iteration (one step) by the particle count (17,576 small, 140,608 big) for
 //! ns per particle-step; `cargo run --release -p deform-mpm --example bench_cube` prints

@@ -1,4 +1,4 @@
-//! Prints ns per particle-step of the bench cube (`shared/BENCH.md`).
+//! Prints ns per particle-step of the bench cube (`docs/reference-cases.md`).
 //!
 //! `cargo run --release -p deform-mpm --example bench_cube -- [small|big] [f32|f64] [threads] [steps] [warmup]`
 

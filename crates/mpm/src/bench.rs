@@ -1,4 +1,4 @@
-//! The `bench-cube` scene of `shared/BENCH.md` and a timer for it, callable from
+//! The `bench-cube` scene of `docs/reference-cases.md` and a timer for it, callable from
 //! `deform bench` and the criterion bench `benches/bench_cube.rs`.
 
 use std::sync::Arc;
@@ -31,7 +31,7 @@ pub enum Precision {
 /// The time step of the scene, s.
 pub const BENCH_DT: f64 = 1e-4;
 
-/// Lattice coordinates along one axis of `shared/BENCH.md`: index i from
+/// Lattice coordinates along one axis of `docs/reference-cases.md`: index i from
 /// ceil(lo/h − 0.5) to floor(hi/h − 0.5), coordinate (i + 0.5) h.
 pub fn lattice(lo: f64, hi: f64, h: f64) -> Vec<f64> {
     let a = (lo / h - 0.5).ceil() as i64;
@@ -126,7 +126,7 @@ fn run<T: Real>(
 }
 
 /// Times the bench cube: `warmup` steps, then `steps` timed steps (the protocol of
-/// `shared/BENCH.md` is 50 and 1000), on `threads` threads (`None`: rayon's global pool).
+/// `docs/reference-cases.md` is 50 and 1000), on `threads` threads (`None`: rayon's global pool).
 pub fn bench_cube_timed(
     variant: BenchVariant,
     precision: Precision,

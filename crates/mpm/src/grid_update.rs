@@ -141,7 +141,7 @@ fn add(p: &mut Partial, f: &Vector3<f64>, t: &Vector3<f64>) {
     }
 }
 
-/// The wall rule per axis (`shared/BENCH.md` for `Separate` without friction).
+/// The wall rule per axis (`docs/reference-cases.md` for `Separate` without friction).
 #[inline(always)]
 fn apply_walls<T: Real>(v: &mut Vec3<T>, gi: [i32; 3], w: &Walls) {
     for d in 0..3 {

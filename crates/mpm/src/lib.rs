@@ -2,7 +2,7 @@
 //!
 //! MLS-MPM (Hu et al. 2018) with APIC (Jiang et al. 2015, the default) or a PIC/FLIP
 //! blend, quadratic or cubic B-splines, explicit symplectic Euler, on a sparse grid of
-//! 4×4×4-node blocks allocated only where the particles are (`shared/DESIGN.md` §3).
+//! 4×4×4-node blocks allocated only where the particles are (`docs/mpm.md`).
 //!
 //! One step (`docs/mpm.md` has the details):
 //!

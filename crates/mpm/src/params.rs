@@ -37,7 +37,7 @@ pub enum Wall {
     /// The velocity component normal to the wall is removed.
     Slip,
     /// The normal component is removed only when it points into the wall (the
-    /// `shared/BENCH.md` rule).
+    /// `docs/reference-cases.md` rule).
     #[default]
     Separate,
 }
@@ -66,7 +66,7 @@ pub struct MpmParams {
     /// Wall thickness, m: along axis d, nodes with index I_d < t or I_d > n_d − t are wall
     /// nodes, where t = round(wall_thickness / dx) and n_d = round((max_d − min_d)/dx)
     /// ([`MpmParams::wall_nodes`], [`MpmParams::cells`]). Default 3 dx, which is the
-    /// `shared/BENCH.md` rule on its 64-node grid.
+    /// `docs/reference-cases.md` rule on its 64-node grid.
     pub wall_thickness: f64,
     /// Coulomb friction coefficient of the walls (≥ 0). Default 0.
     pub wall_friction: f64,
@@ -147,7 +147,7 @@ pub enum Volume {
     /// One volume per particle, m³.
     PerParticle(Vec<f64>),
     /// From the grid number density at t = 0 (for point sets of uneven density,
-    /// `shared/DESIGN.md` §3, the report's eq. 22–23): with unit trial masses,
+    /// `docs/mpm.md`, the report's eq. 22–23): with unit trial masses,
     /// ρ̃_p = Σ_i m_i w_ip / dx³ and V⁰_p = 1 / ρ̃_p; the mass is then ρ V⁰_p.
     FromGridDensity,
 }

@@ -1,5 +1,5 @@
 //! Fixed–free bar released from a uniform pre-strain ε₀ = 0.2 % with ν = 0
-//! (`shared/DESIGN.md` §5): the free end oscillates as a triangle wave of period
+//! (`docs/reference-cases.md`): the free end oscillates as a triangle wave of period
 //! 4L/c, c = sqrt(E/ρ). The fixed end is a sticky half-space collider at the bar's
 //! root; the period is read from the free end's mid-level crossings. At 32 cells along
 //! L the period comes out +2.3 % long (the clamp acts about 0.7 dx behind the root

@@ -1,4 +1,4 @@
-//! `shared/BENCH.md` free-fall check on the small bench cube: after k = 500 steps,
+//! `docs/reference-cases.md` free-fall check on the small bench cube: after k = 500 steps,
 //! v_y = −1 − k dt g = −1.4905 and mean y = 0.5 − dt (k + g dt k(k+1)/2) = 0.437712975.
 
 use deform_core::solver::Solver;

@@ -1,4 +1,4 @@
-//! Cantilever (static, vs Euler–Bernoulli) and clamped bar (frequencies vs BENCH.md's
+//! Cantilever (static, vs Euler–Bernoulli) and clamped bar (frequencies vs the reference
 //! 3D FE references) for the first- and second-order discretisations.
 use deform_sph::validation::*;
 

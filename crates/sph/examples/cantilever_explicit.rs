@@ -1,4 +1,4 @@
-//! The explicit BENCH.md cantilever for profiling: `cantilever_explicit [steps]
+//! The explicit reference cantilever for profiling: `cantilever_explicit [steps]
 //! [second-order]` (5 warm-up steps, then `steps` timed ones; prints ns per
 //! particle-step; `second-order`: quadratic gradient, support 2.5, corrected quadrature;
 //! a third argument: the hourglass weight α, default 0.1).

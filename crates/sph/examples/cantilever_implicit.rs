@@ -1,4 +1,4 @@
-//! The implicit BENCH.md cantilever (Newmark, dt 2e-3) for profiling and tuning:
+//! The implicit reference cantilever (Newmark, dt 2e-3) for profiling and tuning:
 //! `cantilever_implicit [method] [steps] [tolerance] [history] [max-iterations] [compare]`
 //! with method `newton`, `newton-reuse` or `quasi-newton` (default); 5 warm-up steps,
 //! then `steps` timed ones. With `compare`, the tip trajectory is compared with the

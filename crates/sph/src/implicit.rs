@@ -1,5 +1,4 @@
-//! Implicit integrators as minimisation of the incremental potential (`shared/DESIGN.md`
-//! §4):
+//! Implicit integrators as minimisation of the incremental potential (`docs/sph.md`):
 //!
 //! Φ(x) = Σ_i (w m_i / 2) |x_i − x̃_i|² + (c m_i / (2 dt)) |x_i − x_n,i|² + E(x) − f_extᵀ x
 //!        (+ penalty contact energies),

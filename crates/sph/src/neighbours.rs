@@ -1,7 +1,7 @@
 //! Rest-configuration neighbour lists by a uniform cell grid, built once (total
 //! Lagrangian: the stencil never changes while the rest shape does not).
 //!
-//! Two rules (`shared/DESIGN.md` §4):
+//! Two rules (`docs/sph.md`):
 //! * [`NeighbourRule::FixedRadius`]: every particle's neighbours are the others within
 //!   the support radius h (a symmetric graph);
 //! * [`NeighbourRule::Report`]: the source report's rule, per particle: neighbours within

@@ -304,7 +304,7 @@ impl BeamSetup {
     }
 }
 
-/// The clamped bar of `shared/BENCH.md` (50 × 5 × 5 at 0.01 m + 3 fixed layers): the
+/// The clamped bar of `docs/reference-cases.md` (50 × 5 × 5 at 0.01 m + 3 fixed layers): the
 /// longitudinal frequency after a 1 % pre-stretch (`bending` false) or the bending
 /// frequency after v_y = 0.05 (x/L)² (`bending` true), Hz, explicit at `dt`, first-order
 /// discretisation.
@@ -412,7 +412,7 @@ impl CantileverSpeed {
     }
 }
 
-/// Speed on the cantilever of `shared/BENCH.md` (3.9 × 0.5 × 0.5 m at 0.05 m,
+/// Speed on the cantilever of `docs/reference-cases.md` (3.9 × 0.5 × 0.5 m at 0.05 m,
 /// 7800 particles, 10 fixed layers, E = 5e6, ν = 0.33, ρ = 1000, gravity): `steps` steps
 /// of `dt` after 5 warm-up steps, with `reuse_factor` (implicit: modified Newton).
 pub fn cantilever_speed(
@@ -442,7 +442,7 @@ pub fn cantilever_speed_with(
     cantilever_run(integrator, dt, 5, steps, newton, second_order, hourglass)
 }
 
-/// The BENCH.md cantilever with Newton settings `newton`: `warmup` untimed steps, then
+/// The reference cantilever (docs/reference-cases.md) with Newton settings `newton`: `warmup` untimed steps, then
 /// `steps` timed ones (the first-order discretisation unless `second_order`). It runs
 /// inside a pool of the default size (the machine's cores) as `deform run` does, so the
 /// calling thread is one of the workers and shares each parallel loop instead of
@@ -778,7 +778,7 @@ pub fn plastic_squeeze(
     })
 }
 
-/// One SPH run of the bar wave of `deform bench` (`shared/DESIGN.md` §5, the same bar and
+/// One SPH run of the bar wave of `deform bench` (`docs/reference-cases.md`, the same bar and
 /// error measure as the MPM sweep): L = 5 m, E = 100 Pa, ρ = 100 kg/m³, ν = 0,
 /// Neo-Hookean, ε0 = 0.002, `n` node-centred particles along L and 5 × 5 across a
 /// section of 4 spacings (with ν = 0 the 1D answer does not depend on it), face x = 0
@@ -882,7 +882,7 @@ pub fn hourglass_measure(s: &SphSolver) -> f64 {
 /// Samples (t s, free-end y displacement m, [`hourglass_measure`]) of [`hourglass_study`].
 pub type HourglassSamples = Vec<(f64, f64, f64)>;
 
-/// Zero-energy-mode control on and off: the clamped bar of `shared/BENCH.md` in bending
+/// Zero-energy-mode control on and off: the clamped bar of `docs/reference-cases.md` in bending
 /// (v_y = 0.05 (x/L)² m/s), explicit at `dt` for `t_end` s with hourglass weight
 /// `alpha`. Returns the samples of every step and, if a step failed (non-finite or
 /// inverted state), its error (the samples then end there).

@@ -117,7 +117,7 @@ fn bar4000_small_implicit() {
 }
 
 #[test]
-#[ignore = "speed study on BENCH.md's cantilever (not a timing assertion)"]
+#[ignore = "speed study on the reference cantilever (not a timing assertion)"]
 fn cantilever_speed_report() {
     let r = cantilever_speed(Integrator::SymplecticEuler, 1e-4, 100, false).unwrap();
     eprintln!("explicit dt 1e-4: {r:?}");

@@ -1,6 +1,6 @@
 //! # generalized-mooney-rivlin
 //!
-//! Generalized (polynomial) Mooney–Rivlin hyperelasticity (`shared/DESIGN.md` §2; Rivlin
+//! Generalized (polynomial) Mooney–Rivlin hyperelasticity (`docs/conventions.md`; Rivlin
 //! & Saunders 1951, Phil. Trans. R. Soc. A 243), as a deform material plugin:
 //!
 //! Ψ = Σ_{1 ≤ i+j ≤ 3} Cij (Ī1 − 3)^i (Ī2 − 3)^j + κ/2 (J − 1)²,

@@ -3,7 +3,7 @@
 //! Generalized Neo-Hookean hyperelasticity of Knowles (1977, "The finite anti-plane
 //! shear field near the tip of a crack for a class of incompressible elastic solids",
 //! Int. J. Fracture 13:611, eq. 2.8), made compressible with a volumetric penalty
-//! (`shared/DESIGN.md` §2), as a deform material plugin:
+//! (`docs/conventions.md`), as a deform material plugin:
 //!
 //! Ψ = μ/(2b) [(1 + b (Ī1 − 3)/n)^n − 1] + κ/2 (J − 1)²,
 //!

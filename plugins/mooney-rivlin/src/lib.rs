@@ -1,6 +1,6 @@
 //! # mooney-rivlin
 //!
-//! Compressible Mooney–Rivlin hyperelasticity (`shared/DESIGN.md` §2; Mooney 1940, "A
+//! Compressible Mooney–Rivlin hyperelasticity (`docs/conventions.md`; Mooney 1940, "A
 //! theory of large elastic deformation", J. Appl. Phys. 11; Rivlin 1948, Phil. Trans. R.
 //! Soc. A 241), as a deform material plugin:
 //!

@@ -1,4 +1,4 @@
-//! Bar wave (`shared/DESIGN.md` §5): a fixed–free bar, ν = 0, released from a uniform
+//! Bar wave (`docs/reference-cases.md`): a fixed–free bar, ν = 0, released from a uniform
 //! pre-strain ε₀. The free end's displacement is a triangle wave of amplitude ε₀ L and
 //! period 4L/c, c = sqrt(E/ρ); as a series, at material point X,
 //! u(X, t) = Σₙ 8 ε₀ L (−1)ⁿ⁺¹ sin(kₙ X) cos(ωₙ t) / ((2n−1)² π²),

@@ -1,4 +1,4 @@
-//! Conservation (`shared/DESIGN.md` §5): a free elastic cube (fixed corotated,
+//! Conservation (`docs/reference-cases.md`): a free elastic cube (fixed corotated,
 //! E = 1e4 Pa, ν = 0.3, ρ = 1000 kg/m³), translating and spinning, with no gravity, no
 //! walls and no colliders. APIC conserves linear and angular momentum (the latter with
 //! the affine part m D (C − Cᵀ)) to round-off; the total energy of an undamped body

@@ -1,4 +1,4 @@
-//! Free fall of the `bench-cube` scene (`shared/BENCH.md`): while nothing touches a
+//! Free fall of the `bench-cube` scene (`docs/reference-cases.md`): while nothing touches a
 //! wall the discrete answer is exact, v_y = −1 − k dt g and
 //! mean y = 0.5 − dt (k + g dt k(k+1)/2) after k steps (k = 500: v_y = −1.4905,
 //! mean y = 0.437712975).

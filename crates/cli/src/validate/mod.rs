@@ -1,5 +1,5 @@
 //! The validation cases of `deform validate` and the sweeps of `deform bench`, one file
-//! per case (`shared/DESIGN.md` §5, `docs/validation.md`). Each case runs a solver
+//! per case (`docs/reference-cases.md`, `docs/validation.md`). Each case runs a solver
 //! through its public API, compares with a closed form, and returns table rows and
 //! plots; [`report`] writes `validation.md`, `validation.json` and the SVGs.
 

@@ -1,5 +1,5 @@
 //! Scaling of the MPM step (`deform bench`): a falling fixed-corotated cube (the
-//! `bench-cube` material and grid, `shared/BENCH.md`) of m³ particles at spacing
+//! `bench-cube` material and grid, `docs/reference-cases.md`) of m³ particles at spacing
 //! dx/2 on the 64³ grid, 5 warm-up steps then `steps` timed steps at dt = 1e−4 s;
 //! ns per particle-step = time / (steps × particles). Peak memory is the process's
 //! VmHWM from /proc/self/status.

@@ -1,8 +1,8 @@
-//! The analytic cases of `shared/DESIGN.md` §5 on the SPH solver (issues 4 and 6):
+//! The analytic cases of `docs/reference-cases.md` on the SPH solver (issues 4 and 6):
 //! the report's 8-node bar (free-face force E A Δx / L and ω = √(k/m), explicit and
 //! implicit), the cantilever under gravity against Euler–Bernoulli, and (full run only)
 //! the 4000-particle bar against the triangle-wave series and the clamped bar of
-//! `shared/BENCH.md` against its reference frequencies. The studies themselves live in
+//! `docs/reference-cases.md` against its reference frequencies. The studies themselves live in
 //! `deform_sph::validation` (and `crates/sph/tests/`); this file runs them for the table.
 
 use std::time::Instant;
@@ -189,7 +189,7 @@ pub fn run(quick: bool, r: &mut Report) {
         }
         Err(e) => note(r, "bar-wave", e.to_string()),
     }
-    // The clamped bar of shared/BENCH.md (5 across): longitudinal and bending.
+    // The clamped bar of docs/reference-cases.md (5 across): longitudinal and bending.
     for (bending, reference, what) in [(false, 15.855, "longitudinal"), (true, 1.0182, "bending")] {
         let t0 = Instant::now();
         match clamped_bar_with(bending, 5e-5, &BeamSetup::second_order(0.1)) {

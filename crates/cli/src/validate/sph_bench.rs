@@ -1,5 +1,5 @@
 //! The SPH part of `deform bench`: the bar-wave sweep (resolution × kernel × integrator,
-//! the same bar and error measure as the MPM sweep), the speed of the `shared/BENCH.md`
+//! the same bar and error measure as the MPM sweep), the speed of the `docs/reference-cases.md`
 //! cantilever (explicit and implicit), and implicit against explicit on the report's
 //! 4000-particle bar over 20 s (wall time and error against the series).
 

@@ -1,5 +1,5 @@
 //! Zero-energy-mode (hourglass) control on and off (issue 4): the clamped bar of
-//! `shared/BENCH.md` in bending (1325 particles, 5 across, v_y = 0.05 (x/L)² m/s),
+//! `docs/reference-cases.md` in bending (1325 particles, 5 across, v_y = 0.05 (x/L)² m/s),
 //! explicit at dt = 1e−4 s for 1 s, hourglass weight α = 0 and α = 0.1. Reported: the
 //! free-end deflection and the RMS relative pair error |F_i X_ij − x_ij| / |X_ij|
 //! (Ganzenmüller 2015), the amplitude of the modes the corrected gradient cannot see.

@@ -5,7 +5,7 @@
 //! Each `check_*` function takes one law in `f64` and one sample point and returns
 //! `Ok` with the measured error or a [`ConformanceError`] saying which property failed,
 //! where and by how much. [`check_material`] runs them all over seeded random
-//! deformation gradients. The checks (`shared/DESIGN.md` §2, issue 2):
+//! deformation gradients. The checks (`docs/conventions.md`, issue 2):
 //!
 //! * rest state: Ψ(I) = 0 and P(I) = 0 ([`check_rest_state`]);
 //! * P = ∂Ψ/∂F by central differences, also at J < 0 when [`Material::invertible`]

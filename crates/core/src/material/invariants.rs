@@ -3,7 +3,7 @@
 //! [`PrincipalEnergy`] so P and dP come from the principal-stretch helper.
 //!
 //! With principal stretches s = (σ1, σ2, σ3), J = σ1σ2σ3, I1 = Σ σk², I2 = Σ_{k<l} σk²σl²,
-//! Ī1 = J^(−2/3) I1 and Ī2 = J^(−4/3) I2 (`shared/DESIGN.md` §2), the chain rule gives
+//! Ī1 = J^(−2/3) I1 and Ī2 = J^(−4/3) I2 (`docs/conventions.md`), the chain rule gives
 //!
 //! * ∂Ī1/∂σk = q g_k with q = J^(−2/3), g_k = 2σk − (2/3) I1/σk;
 //! * ∂²Ī1/∂σk∂σl = q [ (4/9) I1/(σkσl) − (4/3)(σk/σl + σl/σk) + δkl (2 + (2/3) I1/σk²) ];

@@ -8,7 +8,7 @@
 //! costs one (possibly dynamic) call per batch, and the per-particle loop inside is
 //! monomorphised for the concrete law.
 //!
-//! Conventions (`shared/DESIGN.md` §2): J = det F, C = FᵀF, P = ∂Ψ/∂F (nominal
+//! Conventions (`docs/conventions.md`): J = det F, C = FᵀF, P = ∂Ψ/∂F (nominal
 //! stress), σ = J⁻¹ P Fᵀ, τ = P Fᵀ (Kirchhoff stress), SI units.
 //!
 //! Outside the valid domain (J ≤ 0) a law either gives a restoring force

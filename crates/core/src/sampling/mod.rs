@@ -2,7 +2,7 @@
 //!
 //! Particles sit on a cell-centred lattice anchored at the grid origin: along axis d,
 //! with spacing h_d = dx / n_d (n_d particles per cell), the coordinates are
-//! `origin_d + (i + ½) h_d` for integer i (`shared/BENCH.md`). A lattice point is kept
+//! `origin_d + (i + ½) h_d` for integer i (`docs/reference-cases.md`). A lattice point is kept
 //! when it lies inside the shape. For a box the index range is computed directly,
 //! i from ceil((lo − origin)/h − ½) to floor((hi − origin)/h − ½), so faces that fall
 //! exactly on lattice points are not at the mercy of rounding in the inside test.

@@ -162,7 +162,7 @@ pub enum Wall {
     Sticky,
     /// The normal velocity at the wall is removed.
     Slip,
-    /// The normal velocity into the wall is removed (the `shared/BENCH.md` rule).
+    /// The normal velocity into the wall is removed (the `docs/reference-cases.md` rule).
     Separate,
 }
 
@@ -173,7 +173,7 @@ impl MpmSettings {
     }
 
     /// Grid nodes per axis: nodes sit at `domain_min + i dx` for `0 ≤ i < n`, with
-    /// n = round((domain_max − domain_min) / dx) (the grid of `shared/BENCH.md`).
+    /// n = round((domain_max − domain_min) / dx) (the grid of `docs/reference-cases.md`).
     pub fn grid_nodes(&self) -> [usize; 3] {
         std::array::from_fn(|d| {
             ((self.domain_max[d] - self.domain_min[d]) / self.dx)

@@ -77,7 +77,7 @@ pub fn info() -> MaterialInfo {
         NAME,
         "compressible Neo-Hookean, quadratic volume term (J ≤ 0: infinite energy)",
         "μ/2 (I1 − 3) − μ ln J + λ/2 (J − 1)²",
-        "shared/DESIGN.md §2; volume term as in Stomakhin et al. 2012, eq. 2",
+        "docs/conventions.md; volume term as in Stomakhin et al. 2012, eq. 2",
         &[],
     )
 }
