@@ -160,64 +160,76 @@ impl ErrorBuffer {
 
 /// Creates an instance from `n` parameters (`names[i]` = `values[i]`); on success writes
 /// the instance pointer to `*out` and returns [`Status::OK`].
-pub type CreateFn = unsafe extern "C" fn(
-    names: *const StrRef,
-    values: *const f64,
-    n: usize,
-    out: *mut *mut c_void,
-    err: *mut ErrorBuffer,
-) -> Status;
+pub type CreateFn = Option<
+    unsafe extern "C" fn(
+        names: *const StrRef,
+        values: *const f64,
+        n: usize,
+        out: *mut *mut c_void,
+        err: *mut ErrorBuffer,
+    ) -> Status,
+>;
 
 /// Destroys an instance made by `create`.
-pub type DestroyFn = unsafe extern "C" fn(instance: *mut c_void);
+pub type DestroyFn = Option<unsafe extern "C" fn(instance: *mut c_void)>;
 
 /// Ψ over a batch: `f` has `9 n` values, `out` `n`.
-pub type EnergyBatchFn = unsafe extern "C" fn(
-    instance: *const c_void,
-    f: *const f64,
-    n: usize,
-    out: *mut f64,
-    err: *mut ErrorBuffer,
-) -> Status;
+pub type EnergyBatchFn = Option<
+    unsafe extern "C" fn(
+        instance: *const c_void,
+        f: *const f64,
+        n: usize,
+        out: *mut f64,
+        err: *mut ErrorBuffer,
+    ) -> Status,
+>;
 
 /// P over a batch: `f` and `out` have `9 n` values.
-pub type StressBatchFn = unsafe extern "C" fn(
-    instance: *const c_void,
-    f: *const f64,
-    n: usize,
-    out: *mut f64,
-    err: *mut ErrorBuffer,
-) -> Status;
+pub type StressBatchFn = Option<
+    unsafe extern "C" fn(
+        instance: *const c_void,
+        f: *const f64,
+        n: usize,
+        out: *mut f64,
+        err: *mut ErrorBuffer,
+    ) -> Status,
+>;
 
 /// dP(F)[dF] over a batch: `f`, `df` and `out` have `9 n` values.
-pub type DifferentialBatchFn = unsafe extern "C" fn(
-    instance: *const c_void,
-    f: *const f64,
-    df: *const f64,
-    n: usize,
-    out: *mut f64,
-    err: *mut ErrorBuffer,
-) -> Status;
+pub type DifferentialBatchFn = Option<
+    unsafe extern "C" fn(
+        instance: *const c_void,
+        f: *const f64,
+        df: *const f64,
+        n: usize,
+        out: *mut f64,
+        err: *mut ErrorBuffer,
+    ) -> Status,
+>;
 
 /// A scalar property of an instance (P-wave modulus in Pa; stress bound in Pa, where
 /// +∞ means "no bound").
-pub type ScalarFn =
-    unsafe extern "C" fn(instance: *const c_void, out: *mut f64, err: *mut ErrorBuffer) -> Status;
+pub type ScalarFn = Option<
+    unsafe extern "C" fn(instance: *const c_void, out: *mut f64, err: *mut ErrorBuffer) -> Status,
+>;
 
 /// A yes/no property of an instance (0 = no, 1 = yes).
-pub type FlagFn =
-    unsafe extern "C" fn(instance: *const c_void, out: *mut u8, err: *mut ErrorBuffer) -> Status;
+pub type FlagFn = Option<
+    unsafe extern "C" fn(instance: *const c_void, out: *mut u8, err: *mut ErrorBuffer) -> Status,
+>;
 
 /// Plastic return over a batch, in place: `fe` has `9 n` values, `state` `n`; writes
 /// the number of particles that flowed to `*flowed`.
-pub type PlasticReturnBatchFn = unsafe extern "C" fn(
-    instance: *const c_void,
-    fe: *mut f64,
-    state: *mut PlasticState<f64>,
-    n: usize,
-    flowed: *mut usize,
-    err: *mut ErrorBuffer,
-) -> Status;
+pub type PlasticReturnBatchFn = Option<
+    unsafe extern "C" fn(
+        instance: *const c_void,
+        fe: *mut f64,
+        state: *mut PlasticState<f64>,
+        n: usize,
+        flowed: *mut usize,
+        err: *mut ErrorBuffer,
+    ) -> Status,
+>;
 
 /// The first three fields of every descriptor of every version: read and checked first.
 #[repr(C)]
@@ -251,25 +263,25 @@ pub struct PluginDescriptor {
     /// Number of schema entries.
     pub n_params: usize,
     /// Required: create an instance.
-    pub create: Option<CreateFn>,
+    pub create: CreateFn,
     /// Required: destroy an instance.
-    pub destroy: Option<DestroyFn>,
+    pub destroy: DestroyFn,
     /// Required: Ψ batch.
-    pub energy_density: Option<EnergyBatchFn>,
+    pub energy_density: EnergyBatchFn,
     /// Required: P batch.
-    pub first_piola: Option<StressBatchFn>,
+    pub first_piola: StressBatchFn,
     /// Required: dP batch.
-    pub first_piola_differential: Option<DifferentialBatchFn>,
+    pub first_piola_differential: DifferentialBatchFn,
     /// Required: P-wave modulus at rest, Pa.
-    pub p_wave_modulus: Option<ScalarFn>,
+    pub p_wave_modulus: ScalarFn,
     /// Required: whether J ≤ 0 gets a restoring force.
-    pub invertible: Option<FlagFn>,
+    pub invertible: FlagFn,
     /// Optional: bound on principal stresses, Pa (+∞: none). Null: no bound.
-    pub stress_bound: Option<ScalarFn>,
+    pub stress_bound: ScalarFn,
     /// Optional: whether the instance is plastic. Null: elastic.
-    pub has_plasticity: Option<FlagFn>,
+    pub has_plasticity: FlagFn,
     /// Optional: plastic return batch. Null: elastic.
-    pub plastic_return: Option<PlasticReturnBatchFn>,
+    pub plastic_return: PlasticReturnBatchFn,
 }
 
 // SAFETY: a descriptor holds pointers to immutable data and functions of a loaded

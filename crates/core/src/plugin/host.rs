@@ -449,7 +449,7 @@ impl PluginMaterial {
         Ok(m)
     }
 
-    fn scalar(&self, what: &str, f: Option<super::abi::ScalarFn>) -> Result<f64, MaterialError> {
+    fn scalar(&self, what: &str, f: super::abi::ScalarFn) -> Result<f64, MaterialError> {
         let f = f.ok_or_else(|| self.lib.err(format!("no `{what}` entry point")))?;
         let mut eb = ErrBuf::new();
         let mut out = f64::NAN;
@@ -463,7 +463,7 @@ impl PluginMaterial {
         Ok(out)
     }
 
-    fn flag(&self, what: &str, f: Option<super::abi::FlagFn>) -> Result<bool, MaterialError> {
+    fn flag(&self, what: &str, f: super::abi::FlagFn) -> Result<bool, MaterialError> {
         let f = f.ok_or_else(|| self.lib.err(format!("no `{what}` entry point")))?;
         let mut eb = ErrBuf::new();
         let mut out = 0u8;
