@@ -13,7 +13,10 @@ fn main() {
     let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     let here = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets it"));
     let include = here.join("../../include");
-    println!("cargo:rerun-if-changed={}", include.join("deform_material_plugin.h").display());
+    println!(
+        "cargo:rerun-if-changed={}",
+        include.join("deform_material_plugin.h").display()
+    );
     println!("cargo:rerun-if-env-changed=FC");
 
     let c = cc::Build::new().get_compiler();
@@ -21,8 +24,18 @@ fn main() {
     let libs = [
         ("GENT_C", "c/gent.c", Lang::C, "gent_c"),
         ("YEOH_CPP", "cpp/yeoh.cpp", Lang::Cxx, "yeoh_cpp"),
-        ("UMAT_NEO_HOOKEAN", "fortran/neo_hookean_umat.f90", Lang::Fortran, "umat_neo_hookean"),
-        ("UMAT_FAULTY", "fortran/faulty_umat.f90", Lang::Fortran, "umat_faulty"),
+        (
+            "UMAT_NEO_HOOKEAN",
+            "fortran/neo_hookean_umat.f90",
+            Lang::Fortran,
+            "umat_neo_hookean",
+        ),
+        (
+            "UMAT_FAULTY",
+            "fortran/faulty_umat.f90",
+            Lang::Fortran,
+            "umat_faulty",
+        ),
     ];
     for (key, src, lang, stem) in libs {
         let src = here.join(src);

@@ -3,7 +3,7 @@
 //! `plugins/native` load through the ABI, pass the conformance suite of the built-ins
 //! and give the curves of their closed forms.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use deform_core::material::conformance::{check_material, ConformanceOptions};
@@ -11,3 +11,192 @@ use deform_core::material::{MaterialRegistry, Params};
 use deform_core::math::{Mat3, Vec3};
 use deform_core::Material;
 
+/// Loads a native plugin library into a fresh registry and builds its law.
+fn load(path: &Path, model: &str, params: Params) -> Arc<dyn Material<f64>> {
+    let mut r = MaterialRegistry::new();
+    let name = r.load_plugin(path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(name, model);
+    let info = r.get(model).unwrap().info();
+    assert_eq!(info.origin, path.display().to_string());
+    assert!(!info.energy.is_empty() && !info.source.is_empty());
+    r.create::<f64>(model, params)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+const GENT: (f64, f64, f64) = (40.0, 50.0, 900.0); // mu, jm, kappa (Pa, 1, Pa)
+const YEOH: (f64, f64, f64, f64) = (20.0, -1.5, 0.4, 900.0); // c10, c20, c30, kappa (Pa)
+
+fn gent() -> Arc<dyn Material<f64>> {
+    let (mu, jm, kappa) = GENT;
+    let p = Params::new()
+        .with("mu", mu)
+        .with("jm", jm)
+        .with("kappa", kappa);
+    load(deform_native_plugins::gent_c(), "gent-c", p)
+}
+
+fn yeoh() -> Arc<dyn Material<f64>> {
+    let (c10, c20, c30, kappa) = YEOH;
+    let p = Params::new()
+        .with("c10", c10)
+        .with("c20", c20)
+        .with("c30", c30)
+        .with("kappa", kappa);
+    load(deform_native_plugins::yeoh_cpp(), "yeoh-cpp", p)
+}
+
+/// W'(Ī1) of each law, written here independently of the C and C++ sources.
+fn gent_w1(x: f64) -> f64 {
+    let (mu, jm, _) = GENT;
+    0.5 * mu / (1.0 - x / jm)
+}
+fn yeoh_w1(x: f64) -> f64 {
+    let (c10, c20, c30, _) = YEOH;
+    c10 + 2.0 * c20 * x + 3.0 * c30 * x * x
+}
+
+/// The conformance suite of the built-ins (rest state, P = ∂Ψ/∂F and dP = ∂P/∂F by
+/// central differences, tangent, objectivity, isotropy, small-strain limit against the
+/// linear law with μ and λ = κ − 2μ/3) on the C and the C++ law through the ABI.
+#[test]
+fn c_and_cpp_plugins_pass_the_conformance_suite() {
+    let cases = [
+        ("gent-c", gent(), GENT.0, GENT.2),
+        ("yeoh-cpp", yeoh(), 2.0 * YEOH.0, YEOH.3),
+    ];
+    for (name, law, mu, kappa) in cases {
+        let opts = ConformanceOptions {
+            samples: 300,
+            lame: Some((mu, kappa - 2.0 * mu / 3.0)),
+            ..ConformanceOptions::default()
+        };
+        let sum = check_material(law.as_ref(), &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            sum.stress < 1e-6 && sum.differential < 1e-6,
+            "{name}: {sum:?}"
+        );
+        assert_eq!(law.p_wave_modulus(), kappa + 4.0 / 3.0 * mu, "{name}");
+        assert!(!law.invertible() && !law.has_plasticity());
+    }
+}
+
+/// Closed forms. Principal stretch F = diag(λ, 1, 1): J = λ, Ī1 = λ^(−2/3)(λ² + 2) and
+/// P11 = W'(Ī1) (4/3)(λ^(1/3) − λ^(−5/3)) + κ (λ − 1), P22 = P33 = W'(Ī1) λ^(−2/3) (2 −
+/// (2/3)(λ² + 2)) + κ (λ − 1) λ. Incompressible uniaxial tension (κ → ∞):
+/// P11 = 2 (λ − λ⁻²) W'(λ² + 2/λ), approached at a rate O(μ/κ).
+#[test]
+fn c_and_cpp_plugins_give_their_closed_form_curves() {
+    let laws: [(&str, Arc<dyn Material<f64>>, fn(f64) -> f64, f64); 2] = [
+        ("gent-c", gent(), gent_w1, GENT.2),
+        ("yeoh-cpp", yeoh(), yeoh_w1, YEOH.3),
+    ];
+    for (name, law, w1, kappa) in &laws {
+        for k in 0..=60 {
+            let l = 0.5 + 2.0 * k as f64 / 60.0;
+            let x = l.powf(-2.0 / 3.0) * (l * l + 2.0) - 3.0;
+            let p11 =
+                w1(x) * 4.0 / 3.0 * (l.powf(1.0 / 3.0) - l.powf(-5.0 / 3.0)) + kappa * (l - 1.0);
+            let p22 = w1(x) * l.powf(-2.0 / 3.0) * (2.0 - 2.0 / 3.0 * (l * l + 2.0))
+                + kappa * (l - 1.0) * l;
+            let p = law.first_piola(&Mat3::from_diagonal(&Vec3::new(l, 1.0, 1.0)));
+            let scale = p11.abs().max(p22.abs()).max(1.0);
+            assert!(
+                (p[(0, 0)] - p11).abs() < 1e-10 * scale,
+                "{name} λ = {l}: {} vs {p11}",
+                p[(0, 0)]
+            );
+            assert!(
+                (p[(1, 1)] - p22).abs() < 1e-10 * scale && (p[(2, 2)] - p22).abs() < 1e-10 * scale
+            );
+        }
+    }
+    // Incompressible limit, through the ABI with κ = 1e9 Pa.
+    let stiff_gent = load(
+        deform_native_plugins::gent_c(),
+        "gent-c",
+        Params::new()
+            .with("mu", GENT.0)
+            .with("jm", GENT.1)
+            .with("kappa", 1e9),
+    );
+    let stiff_yeoh = load(
+        deform_native_plugins::yeoh_cpp(),
+        "yeoh-cpp",
+        Params::new()
+            .with("c10", YEOH.0)
+            .with("c20", YEOH.1)
+            .with("c30", YEOH.2)
+            .with("kappa", 1e9),
+    );
+    for (name, law, w1) in [
+        ("gent-c", stiff_gent, gent_w1 as fn(f64) -> f64),
+        ("yeoh-cpp", stiff_yeoh, yeoh_w1),
+    ] {
+        for l in [0.7, 1.3, 2.0, 3.0] {
+            let p = uniaxial(law.as_ref(), l);
+            let want = 2.0 * (l - l.powi(-2)) * w1(l * l + 2.0 / l - 3.0);
+            assert!(
+                (p - want).abs() < 1e-5 * want.abs(),
+                "{name} λ = {l}: {p} vs {want}"
+            );
+        }
+    }
+}
+
+/// Uniaxial tension by λ: lateral stretch t with P22(diag(λ, t, t)) = 0 by bisection,
+/// returns P11.
+fn uniaxial(law: &dyn Material<f64>, l: f64) -> f64 {
+    let p22 = |t: f64| law.first_piola(&Mat3::from_diagonal(&Vec3::new(l, t, t)))[(1, 1)];
+    let (mut lo, mut hi) = (0.05, 5.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if p22(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let t = 0.5 * (lo + hi);
+    law.first_piola(&Mat3::from_diagonal(&Vec3::new(l, t, t)))[(0, 0)]
+}
+
+/// Bad parameters are the plugin's own located message, never a crash; a C++ exception
+/// does not unwind into deform.
+#[test]
+fn native_plugins_reject_bad_parameters_with_their_message() {
+    let mut r = MaterialRegistry::new();
+    r.load_plugin(deform_native_plugins::gent_c()).unwrap();
+    r.load_plugin(deform_native_plugins::yeoh_cpp()).unwrap();
+    let e = r
+        .create::<f64>(
+            "gent-c",
+            Params::new().with("mu", 40.0).with("kappa", 900.0),
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("jm"), "{e}");
+    let e = r
+        .create::<f64>(
+            "yeoh-cpp",
+            Params::new().with("c10", -1.0).with("kappa", 900.0),
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("c10"), "{e}");
+    // Beyond Gent's chain-locking limit (Ī1 − 3 ≥ Jm at J = 1) the C law returns NaN
+    // and the host turns it into an error naming the library.
+    let law = gent();
+    let f = Mat3::from_diagonal(&Vec3::new(9.0, 1.0 / 3.0, 1.0 / 3.0));
+    assert!(law.first_piola(&f)[(0, 0)].is_nan());
+    let e = law
+        .take_error()
+        .expect("the host records the failure")
+        .to_string();
+    assert!(
+        e.contains("non-finite")
+            && e.contains(&deform_native_plugins::gent_c().display().to_string()),
+        "{e}"
+    );
+}
