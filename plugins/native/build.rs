@@ -55,7 +55,9 @@ fn main() {
             Lang::Fortran => {
                 let fc = std::env::var("FC").unwrap_or_else(|_| "gfortran".into());
                 let mut c = Command::new(fc);
-                c.arg("-ffree-form").arg("-J").arg(&out);
+                c.args(["-ffree-form", "-Wno-unused-dummy-argument"])
+                    .arg("-J")
+                    .arg(&out);
                 c
             }
         };

@@ -200,3 +200,145 @@ fn native_plugins_reject_bad_parameters_with_their_message() {
         "{e}"
     );
 }
+
+/// The Fortran UMATs, or a skip notice where no Fortran compiler was found at build
+/// time. CI (`.ci/run`) installs gfortran, so there a missing UMAT fails.
+fn umat_path(lib: Option<&'static Path>, name: &str) -> Option<&'static Path> {
+    if lib.is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{name} was not built: gfortran is missing on a CI machine (.ci/run installs it)"
+        );
+        eprintln!("skipped: {name} not built (no gfortran at build time)");
+    }
+    lib
+}
+
+const NH_MU: f64 = 80.0;
+const NH_LAMBDA: f64 = 300.0;
+
+fn umat_law(path: &Path, props: &[f64]) -> Result<Arc<dyn Material<f64>>, String> {
+    let mut r = MaterialRegistry::new();
+    let name = deform_core::plugin::umat::load_umat(&mut r, path).map_err(|e| e.to_string())?;
+    let mut p = Params::new();
+    for (k, v) in props.iter().enumerate() {
+        p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
+    }
+    r.create::<f64>(&name, p).map_err(|e| e.to_string())
+}
+
+/// The neo-Hookean UMAT (Fortran) against the built-in `neo-hookean` (same log-J
+/// energy): P and Ψ agree to 1e−10 relative over random F, the principal-stretch and
+/// uniaxial curves too, and the UMAT law passes the conformance suite (its dP is a
+/// difference quotient, so that check is one of consistency, the others are real).
+#[test]
+fn neo_hookean_umat_equals_the_built_in_law() {
+    let Some(path) = umat_path(
+        deform_native_plugins::umat_neo_hookean(),
+        "neo-Hookean UMAT",
+    ) else {
+        return;
+    };
+    let umat = umat_law(path, &[NH_MU, NH_LAMBDA]).unwrap();
+    let builtin = deform_materials::registry()
+        .create::<f64>(
+            "neo-hookean",
+            Params::new().with("mu", NH_MU).with("lambda", NH_LAMBDA),
+        )
+        .unwrap();
+    assert_eq!(umat.p_wave_modulus(), NH_LAMBDA + 2.0 * NH_MU);
+    let mut rng = deform_core::material::conformance::Rng::new(5);
+    let range = deform_core::material::conformance::GradientRange {
+        min_stretch: 0.4,
+        max_stretch: 2.5,
+        min_gap: 0.0,
+    };
+    for _ in 0..2000 {
+        let f = rng.gradient(&range, false);
+        let (pu, pb) = (umat.first_piola(&f), builtin.first_piola(&f));
+        assert!(
+            (pu - pb).norm() <= 1e-10 * pb.norm().max(NH_MU),
+            "F = {f}: {pu} vs {pb}"
+        );
+        let (eu, eb) = (umat.energy_density(&f), builtin.energy_density(&f));
+        assert!(
+            (eu - eb).abs() <= 1e-10 * eb.abs().max(NH_MU),
+            "Ψ {eu} vs {eb}"
+        );
+    }
+    for k in 0..=40 {
+        let l = 0.5 + 2.0 * k as f64 / 40.0;
+        let (u, b) = (uniaxial(umat.as_ref(), l), uniaxial(builtin.as_ref(), l));
+        assert!(
+            (u - b).abs() <= 1e-10 * b.abs().max(NH_MU),
+            "uniaxial λ = {l}: {u} vs {b}"
+        );
+    }
+    let opts = ConformanceOptions {
+        samples: 100,
+        lame: Some((NH_MU, NH_LAMBDA)),
+        ..ConformanceOptions::default()
+    };
+    check_material(umat.as_ref(), &opts).unwrap_or_else(|e| panic!("UMAT: {e}"));
+}
+
+/// A UMAT that writes NaN, or asks for PNEWDT < 1, is an error naming the routine, the
+/// library and the particle; state variables and f32 are refused with the reason.
+#[test]
+fn faulty_umats_are_clear_errors() {
+    let Some(path) = umat_path(deform_native_plugins::umat_faulty(), "faulty UMAT") else {
+        return;
+    };
+    let stretched: Vec<Mat3<f64>> = (0..4)
+        .map(|i| Mat3::from_diagonal(&Vec3::new(1.0 + 0.05 * i as f64, 1.0, 1.0)))
+        .collect();
+    for (mode, expect) in [(1.0, "non-finite STRESS"), (2.0, "PNEWDT = 0.5 < 1")] {
+        let law = umat_law(path, &[mode, 500.0]).unwrap();
+        let mut p = vec![Mat3::zeros(); 4];
+        law.first_piola_batch(&stretched, &mut p);
+        assert!(p[..3].iter().all(|m| m.iter().all(|x| x.is_finite())));
+        assert!(
+            p[3].iter().all(|x| x.is_nan()),
+            "the failing particle's P is NaN"
+        );
+        let e = law
+            .take_error()
+            .expect("the failure is recorded")
+            .to_string();
+        assert!(
+            e.contains(expect)
+                && e.contains("UMAT `umat_`")
+                && e.contains("particle 4")
+                && e.contains(&path.display().to_string()),
+            "{e}"
+        );
+    }
+    let mut r = MaterialRegistry::new();
+    let name = deform_core::plugin::umat::load_umat(&mut r, path).unwrap();
+    let e = r
+        .create::<f64>(
+            &name,
+            Params::new()
+                .with("nstatv", 4.0)
+                .with("props[1]", 1.0)
+                .with("props[2]", 500.0),
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nstatv") && e.contains("state variables"), "{e}");
+    let e = r
+        .create::<f32>(
+            &name,
+            Params::new().with("props[1]", 1.0).with("props[2]", 500.0),
+        )
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("double precision"), "{e}");
+    // A library without a UMAT symbol.
+    let e = deform_core::plugin::umat::load_umat(&mut r, deform_native_plugins::gent_c())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no symbol `umat_`"), "{e}");
+}

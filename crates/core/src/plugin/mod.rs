@@ -10,6 +10,8 @@
 //! * [`host`]: the loader (libloading) and [`PluginMaterial`], the safe wrapper that
 //!   implements [`Material<f64>`](crate::Material) and `Material<f32>` with one FFI call
 //!   per batch, checks every result for NaN/∞ and names the plugin file in errors.
+//! * [`umat`]: the Abaqus UMAT bridge (`model = "umat"`): an existing Fortran user
+//!   material routine used as a law.
 //!
 //! `libloading` is an unconditional dependency of deform-core: it is small (only
 //! `cfg-if` on Unix), and the registry's [`MaterialRegistry::load_plugin`](crate::material::MaterialRegistry::load_plugin)
@@ -84,6 +86,7 @@
 pub mod abi;
 pub mod export;
 pub mod host;
+pub mod umat;
 
 pub use export::{descriptor, entry, MaterialPlugin, OwnedDescriptor, StaticFactory};
 pub use host::{

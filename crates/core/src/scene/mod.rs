@@ -220,6 +220,10 @@ impl MaterialSpec {
     pub fn model_name(&self) -> String {
         match &self.source {
             MaterialSource::Model(m) => m.clone(),
+            MaterialSource::Plugin {
+                path,
+                model: Some(m),
+            } if m == crate::plugin::umat::UMAT_MODEL => crate::plugin::umat::umat_model_name(path),
             MaterialSource::Plugin { model: Some(m), .. } => m.clone(),
             MaterialSource::Plugin { path, model: None } => path
                 .file_stem()
@@ -490,6 +494,12 @@ impl Scene {
     pub fn load_plugins(&self, registry: &mut MaterialRegistry) -> Result<(), SceneError> {
         for m in &self.materials {
             match &m.source {
+                MaterialSource::Plugin {
+                    path,
+                    model: Some(model),
+                } if model == crate::plugin::umat::UMAT_MODEL => {
+                    crate::plugin::umat::load_umat(registry, path).map_err(|e| m.locate(e))?;
+                }
                 MaterialSource::Plugin { path, .. } => {
                     let loaded = registry.load_plugin(path).map_err(|e| m.locate(e))?;
                     let want = m.model_name();

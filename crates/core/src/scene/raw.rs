@@ -146,6 +146,23 @@ impl<'de> Deserialize<'de> for RawMaterial {
                                 return Err(dup());
                             }
                         }
+                        // An Abaqus UMAT's PROPS array (model = "umat"): one parameter
+                        // per entry, `props[1]`, `props[2]`, … as PROPS(k) in Fortran.
+                        "props" => {
+                            let values: S<Vec<f64>> = map.next_value().map_err(|_: A::Error| {
+                                de::Error::custom(
+                                    "material parameter `props`: expected an array of numbers",
+                                )
+                            })?;
+                            let at = values.span();
+                            for (k, v) in values.into_inner().into_iter().enumerate() {
+                                let name = crate::plugin::umat::prop_key(k + 1);
+                                let value = S::new(at.clone(), ParamValue::Number(v));
+                                if m.params.insert(name, (span.clone(), value)).is_some() {
+                                    return Err(dup());
+                                }
+                            }
+                        }
                         _ => {
                             let value: S<ParamValue> =
                                 map.next_value().map_err(|_: A::Error| {
