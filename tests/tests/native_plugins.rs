@@ -11,6 +11,10 @@ use deform_core::material::{MaterialRegistry, Params};
 use deform_core::math::{Mat3, Vec3};
 use deform_core::Material;
 
+type Law = Arc<dyn Material<f64>>;
+/// A law, its W'(Ī1) written independently, and its κ.
+type Case = (&'static str, Law, fn(f64) -> f64, f64);
+
 /// Loads a native plugin library into a fresh registry and builds its law.
 fn load(path: &Path, model: &str, params: Params) -> Arc<dyn Material<f64>> {
     let mut r = MaterialRegistry::new();
@@ -86,7 +90,7 @@ fn c_and_cpp_plugins_pass_the_conformance_suite() {
 /// P11 = 2 (λ − λ⁻²) W'(λ² + 2/λ), approached at a rate O(μ/κ).
 #[test]
 fn c_and_cpp_plugins_give_their_closed_form_curves() {
-    let laws: [(&str, Arc<dyn Material<f64>>, fn(f64) -> f64, f64); 2] = [
+    let laws: [Case; 2] = [
         ("gent-c", gent(), gent_w1, GENT.2),
         ("yeoh-cpp", yeoh(), yeoh_w1, YEOH.3),
     ];

@@ -326,7 +326,7 @@ impl UmatMaterial {
     fn eval(&self, f: &Mat3<f64>, particle: usize) -> (Mat3<f64>, f64) {
         let nan = (Mat3::repeat(f64::NAN), f64::NAN);
         let j = f.determinant();
-        if !(j > 0.0) {
+        if j.is_nan() || j <= 0.0 {
             // Not invertible: outside the domain, as the Material contract allows.
             return (Mat3::repeat(f64::NAN), f64::INFINITY);
         }
