@@ -8,7 +8,9 @@
 //!                                   write the state only if the solver refused the
 //!                                   step (time unchanged: the last good state)
 //!     every series_every steps: diagnostics, collider wrenches, probes → series.csv
-//!     each frame_every of simulated time: frame_NNNNN.vtu, frames.pvd
+//!     each frame_every of simulated time: frame_NNNNN.vtu, frames.pvd, and the
+//!         numerical-fracture watch (pieces of the bodies whose law cannot fracture;
+//!         a split is reported, and stops the run when the scene says must_stay_whole)
 //! write the final frame (if not just written) and summary.json
 //! ```
 
@@ -18,6 +20,7 @@ use std::time::Instant;
 use deform_core::output::{RunOutput, SeriesRow, StopReason, Summary};
 use deform_core::scene::{Scene, TimeStep};
 use deform_core::solver::{FrameData, ProbeReading, Solver, StepError, Wrench};
+use deform_core::stability::{FractureWatch, Split};
 
 use crate::progress::Progress;
 
@@ -62,6 +65,50 @@ pub struct RunInfo {
     pub checkpoint_every: Option<f64>,
     /// Where checkpoints go (the output directory).
     pub checkpoint_dir: std::path::PathBuf,
+    /// The numerical-fracture watch: the materials whose law cannot fracture (index in
+    /// the scene's list, label for messages) and the link radius, m (`None`: no watch).
+    pub fracture_watch: Option<(Vec<(u32, String)>, f64)>,
+}
+
+/// What the numerical-fracture watch of a scene looks at: every material without
+/// plasticity (no law of deform has a damage model, so an elastic body can only split
+/// numerically; a plastic body may neck and part), labelled with its bodies, and the
+/// link radius: one grid cell (MPM `dx`). `None` for SPH: its bodies keep their rest
+/// neighbours whatever the distance, so they cannot split (`docs/sph.md`).
+pub fn fracture_watch(
+    scene: &Scene,
+    laws: &[std::sync::Arc<dyn deform_core::Material<f64>>],
+) -> Option<(Vec<(u32, String)>, f64)> {
+    let dx = scene.mpm.as_ref()?.dx;
+    let watched: Vec<(u32, String)> = scene
+        .materials
+        .iter()
+        .zip(laws)
+        .enumerate()
+        .filter(|(_, (_, law))| !law.has_plasticity())
+        .filter_map(|(i, (m, _))| {
+            let bodies: Vec<String> = scene
+                .bodies
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| b.material == i)
+                .map(|(k, _)| (k + 1).to_string())
+                .collect();
+            (!bodies.is_empty()).then(|| {
+                (
+                    i as u32,
+                    format!("material `{}` (body {})", m.name, bodies.join(", ")),
+                )
+            })
+        })
+        .collect();
+    (!watched.is_empty()).then_some((watched, dx))
+}
+
+fn split_message(s: &Split, radius: f64) -> String {
+    format!(
+        "numerical fracture: {s}: particles more than a cell ({radius} m) apart, and its law cannot fracture (docs/mpm.md, \"Numerical fracture\")"
+    )
 }
 
 /// Checkpoint file header: the format of `deform_sim::Simulation::save_checkpoint`
@@ -165,6 +212,11 @@ pub fn run(
 
     solver.frame(&mut frame);
     out.write_frame(solver.time(), &frame)?;
+    let mut watch = info
+        .fracture_watch
+        .as_ref()
+        .map(|(m, r)| FractureWatch::new(&frame, m, *r));
+    let mut fracture: Option<String> = None;
     // The next frame is due at the first multiple of frame_every after the start time
     // (1 from t = 0; a resumed run writes its frames at the times the uninterrupted
     // run wrote them).
@@ -257,6 +309,17 @@ pub fn run(
             solver.frame(&mut frame);
             out.write_frame(t, &frame)?;
             last_frame_step = steps;
+            if let Some(w) = watch.as_mut() {
+                for s in w.observe(t, &frame) {
+                    let msg = split_message(&s, w.radius());
+                    progress.println(&msg);
+                    fracture.get_or_insert(msg);
+                }
+                if sim.must_stay_whole && fracture.is_some() {
+                    stop = StopReason::NumericalFracture;
+                    break;
+                }
+            }
         }
         progress.update(start, steps, t, end_time);
     }
@@ -270,6 +333,16 @@ pub fn run(
         solver.frame(&mut frame);
         if error.is_none() || finite(&frame) {
             out.write_frame(solver.time(), &frame)?;
+            if let (Some(w), None) = (watch.as_mut(), &error) {
+                for s in w.observe(solver.time(), &frame) {
+                    let msg = split_message(&s, w.radius());
+                    progress.println(&msg);
+                    fracture.get_or_insert(msg);
+                }
+                if sim.must_stay_whole && fracture.is_some() && stop == StopReason::Completed {
+                    stop = StopReason::NumericalFracture;
+                }
+            }
         }
     }
     progress.finish();
@@ -311,12 +384,17 @@ pub fn run(
             0.0
         },
         frames: out.frames(),
+        pieces: watch.as_ref().and_then(FractureWatch::pieces),
+        first_split_time: watch.as_ref().and_then(FractureWatch::first_split_time),
         stop_reason: stop,
         message: error.as_ref().map_or(
-            if stop == StopReason::Interrupted {
-                "interrupted by the user".into()
-            } else {
-                String::new()
+            match stop {
+                StopReason::Interrupted => "interrupted by the user".into(),
+                StopReason::NumericalFracture => format!(
+                    "{} (the scene sets must_stay_whole = true)",
+                    fracture.clone().unwrap_or_default()
+                ),
+                _ => String::new(),
             },
             |e| {
                 format!(

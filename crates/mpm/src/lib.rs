@@ -57,6 +57,7 @@ mod particles;
 mod plastic;
 mod pushout;
 pub mod reference;
+pub mod resolution;
 pub mod scene;
 mod solver;
 mod stress;

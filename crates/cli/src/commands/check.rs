@@ -118,6 +118,26 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             b.particles_per_cell[2],
             b.velocity
         );
+        if let (Some(thin), true) = (b.shape.thinnest(), dx.is_finite()) {
+            if !laws[b.material].has_plasticity() {
+                let cells = thin / dx;
+                let ppc = b.particles_per_cell.iter().copied().min().unwrap_or(1);
+                let holds = deform_mpm::resolution::stretch_limit(ppc);
+                println!(
+                    "      {cells:.1} cells across its thinnest part ({thin} m), {ppc} particles per cell: holds stretches below {holds} in one piece (docs/mpm.md, \"Resolution rule\"){}",
+                    b.expected_stretch
+                        .map_or(String::new(), |l| format!("; expected stretch {l}"))
+                );
+                if let Some(l) = b.expected_stretch.filter(|&l| l >= holds) {
+                    warnings.push(format!(
+                        "body {} (material `{}`) is expected to stretch to {l}, but with {ppc} particles per cell MPM holds it in one piece only below {holds}: it would tear numerically; use particles_per_cell >= {}, or solver = \"sph\" (its particles keep their neighbours)",
+                        i + 1,
+                        scene.materials[b.material].name,
+                        deform_mpm::resolution::particles_per_cell_needed(l)
+                    ));
+                }
+            }
+        }
         if n == 0 && dx.is_finite() {
             warnings.push(format!(
                 "body {} has no particles (smaller than the particle spacing)",

@@ -111,6 +111,12 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         threads,
         checkpoint_every: args.checkpoint_every,
         checkpoint_dir: dir.clone(),
+        fracture_watch: driver::fracture_watch(
+            &scene,
+            &scene
+                .resolve_materials::<f64>(&registry)
+                .map_err(CliError::input)?,
+        ),
     };
     let outcome = pool
         .install(|| {
@@ -142,6 +148,14 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             s.simulated_time,
             dir.display(),
             outcome.last_frame_time
+        )));
+    }
+    if s.stop_reason == StopReason::NumericalFracture {
+        return Err(CliError::run(format!(
+            "run stopped at t = {:.6} s: {}; the frames written so far are kept in {}",
+            s.simulated_time,
+            s.message,
+            dir.display()
         )));
     }
     if s.stop_reason == StopReason::Interrupted {

@@ -24,6 +24,9 @@ pub enum StopReason {
     NoConvergence,
     /// An output file could not be written.
     OutputError,
+    /// A body whose law cannot fracture split into pieces, and the scene says it must
+    /// stay whole (`must_stay_whole = true`).
+    NumericalFracture,
 }
 
 /// The contents of `summary.json`.
@@ -59,6 +62,13 @@ pub struct Summary {
     pub real_time_factor: f64,
     /// Frames written.
     pub frames: usize,
+    /// The numerical-fracture watch: the most pieces the bodies whose law cannot fracture
+    /// were in together at one frame (their count at t = 0 if they never split; `null`
+    /// when no such body is watched).
+    pub pieces: Option<usize>,
+    /// Time of the first frame at which one of them was in more pieces than at t = 0, s
+    /// (`null` if never).
+    pub first_split_time: Option<f64>,
     /// Why the run stopped.
     pub stop_reason: StopReason,
     /// The error message when the run did not complete, else empty.

@@ -153,6 +153,7 @@ mod tests {
             particles_per_cell: [1, 2, 3],
             velocity: [1.0, 0.0, 0.0],
             angular_velocity: Some([0.0, 0.0, 2.0]),
+            expected_stretch: None,
         };
         let s = sample_body(&body, [0.0; 3], 0.5);
         assert_eq!(s.positions.len(), 2 * 4 * 6);

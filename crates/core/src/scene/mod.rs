@@ -77,6 +77,9 @@ pub struct Simulation {
     /// (the CFL limit at `cfl`), whatever `dt` says; the run reports its real-time
     /// factor (`docs/robotics.md`).
     pub realtime: bool,
+    /// Whether a split of a body whose law cannot fracture stops the run with an error
+    /// (default false: the run reports it and goes on; `docs/scenes.md`).
+    pub must_stay_whole: bool,
 }
 
 /// MPM interpolation kernel.
@@ -282,6 +285,9 @@ pub struct Body {
     pub velocity: [f64; 3],
     /// Initial angular velocity about the shape's reference point, rad/s.
     pub angular_velocity: Option<[f64; 3]>,
+    /// The largest principal stretch the body is expected to take (≥ 1), if the scene
+    /// says: `deform check` compares it with what the body's MPM resolution holds.
+    pub expected_stretch: Option<f64>,
 }
 
 impl Body {

@@ -78,6 +78,7 @@ pub(crate) struct RawSimulation {
     pub threads: Option<S<i64>>,
     pub precision: Option<S<Precision>>,
     pub realtime: Option<S<bool>>,
+    pub must_stay_whole: Option<S<bool>>,
 }
 
 #[derive(Deserialize)]
@@ -228,6 +229,7 @@ shape_struct!(RawBody {
     particles_per_cell: Option<S<RawPpc>>,
     velocity: Option<V3>,
     angular_velocity: Option<V3>,
+    expected_stretch: Option<S<f64>>,
 });
 
 shape_struct!(RawCollider {

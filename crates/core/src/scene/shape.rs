@@ -200,6 +200,19 @@ impl Shape {
         }
     }
 
+    /// Thickness of the thinnest part, m: a box's smallest side, a ball's diameter, a
+    /// cylinder's smaller of diameter and length, a torus's tube diameter; `None` for a
+    /// half-space or a mesh (colliders only).
+    pub fn thinnest(&self) -> Option<f64> {
+        match *self {
+            Shape::Box { min, max } => (0..3).map(|d| max[d] - min[d]).min_by(f64::total_cmp),
+            Shape::Sphere { radius, .. } => Some(2.0 * radius),
+            Shape::Cylinder { radius, length, .. } => Some((2.0 * radius).min(length)),
+            Shape::Torus { minor_radius, .. } => Some(2.0 * minor_radius),
+            Shape::HalfSpace { .. } | Shape::Mesh { .. } => None,
+        }
+    }
+
     /// The shape's kind as the scene file spells it.
     pub fn kind_name(&self) -> &'static str {
         match self {

@@ -298,6 +298,7 @@ fn simulation(ctx: &Ctx, s: &raw::RawSimulation) -> Result<Simulation, SceneErro
             .as_ref()
             .map_or(Precision::F64, |p| *p.get_ref()),
         realtime: s.realtime.as_ref().is_some_and(|r| *r.get_ref()),
+        must_stay_whole: s.must_stay_whole.as_ref().is_some_and(|r| *r.get_ref()),
     })
 }
 
@@ -663,6 +664,21 @@ fn body(
         None => None,
         Some(v) => Some(ctx.finite3(v, "body.angular_velocity")?),
     };
+    let expected_stretch = match &r.expected_stretch {
+        None => None,
+        Some(l) => {
+            let x = *l.get_ref();
+            if !(x.is_finite() && x >= 1.0) {
+                return ctx.invalid(
+                    l.span(),
+                    "body.expected_stretch",
+                    format!("is {x}"),
+                    "a number >= 1 (the largest principal stretch the body is expected to take)",
+                );
+            }
+            Some(x)
+        }
+    };
     if let (Some(m), Some((lo, hi))) = (mpm, shape.bounding_box()) {
         for d in 0..3 {
             let axis = ["x", "y", "z"][d];
@@ -694,6 +710,7 @@ fn body(
         particles_per_cell,
         velocity,
         angular_velocity,
+        expected_stretch,
     })
 }
 

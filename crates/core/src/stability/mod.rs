@@ -30,6 +30,9 @@ use std::collections::HashMap;
 
 use crate::solver::{Diagnostics, FrameData, StepError};
 
+mod fracture_watch;
+pub use fracture_watch::{FractureWatch, Split, WatchedPieces};
+
 /// Which way a run failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FailureKind {
