@@ -69,7 +69,7 @@ pub struct RunInfo {
 const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
 const CHECKPOINT_VERSION: u32 = 1;
 
-/// Writes `solver`'s checkpoint to `path` (through `path.tmp` and a rename).
+/// Writes `solver`'s checkpoint to `path` (atomically: `deform_core::output::write_atomic`).
 pub fn write_checkpoint(
     solver: &dyn Solver,
     scene: &Scene,
@@ -83,11 +83,14 @@ pub fn write_checkpoint(
     if !solver.save_state(&mut out) {
         return Err("this solver cannot write checkpoints".into());
     }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    std::fs::write(&tmp, &out)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| format!("{}: {e}", path.display()))
+    deform_core::output::write_atomic(path, &out).map_err(|e| e.to_string())
+}
+
+/// The checkpoint file of step `step` at time `t` (s): `checkpoint_<step>_<t>s.bin`,
+/// the step zero-padded to 9 digits (names sort by step and never repeat within a run,
+/// however small the interval), t with 6 decimals.
+pub fn checkpoint_name(step: u64, t: f64) -> String {
+    format!("checkpoint_{step:09}_{t:.6}s.bin")
 }
 
 /// Restores a checkpoint written by [`write_checkpoint`] (or deform-sim) for `scene`.
@@ -117,7 +120,19 @@ pub fn restore_checkpoint(
     solver.restore_state(&bytes[16 + n..])
 }
 
-/// Runs `solver` to the scene's end time, writing into `out`.
+/// The number of steps `solver` has taken (those before a restored checkpoint too):
+/// series rows of this run are numbered from it.
+pub fn first_step(solver: &dyn Solver, scene: &Scene) -> u64 {
+    let sim = &scene.simulation;
+    solver.step_count().unwrap_or(match sim.dt {
+        TimeStep::Fixed(dt) if !sim.realtime => (solver.time() / dt).round() as u64,
+        _ => 0,
+    })
+}
+
+/// Runs `solver` to the scene's end time, writing into `out`. An output continued
+/// from an earlier run (`RunOutput::resume`, frames already indexed) gets no frame
+/// at the start time: its next frame is the one the uninterrupted run wrote next.
 pub fn run(
     solver: &mut dyn Solver,
     scene: &Scene,
@@ -144,10 +159,7 @@ pub fn run(
     // Steps of this run; rows are numbered from the solver's own count so a resumed
     // run writes the same rows as one that never stopped.
     let mut steps: u64 = 0;
-    let step0 = solver.step_count().unwrap_or(match sim.dt {
-        TimeStep::Fixed(dt) if !sim.realtime => (solver.time() / dt).round() as u64,
-        _ => 0,
-    });
+    let step0 = first_step(solver, scene);
     // Fixed dt: exactly n = round(end_time / dt) steps of dt (no shortened last step,
     // so the discrete answers of `docs/reference-cases.md` hold).
     // (A resumed run counts the steps already taken; real-time mode picks dt itself.)
@@ -163,8 +175,10 @@ pub fn run(
         .checkpoint_every
         .map(|e| ((solver.time() / e).floor() + 1.0) * e);
 
-    solver.frame(&mut frame);
-    out.write_frame(solver.time(), &frame)?;
+    if out.frames() == 0 {
+        solver.frame(&mut frame);
+        out.write_frame(solver.time(), &frame)?;
+    }
     // The next frame is due at the first multiple of frame_every after the start time
     // (1 from t = 0; a resumed run writes its frames at the times the uninterrupted
     // run wrote them).
@@ -173,6 +187,7 @@ pub fn run(
         frames_due += 1;
     }
     let mut last_frame_step = 0;
+    let mut last_checkpoint_step = None;
     let mut stop = StopReason::Completed;
     let mut error = None;
     // Simulated time of the last good state (before a failed step).
@@ -214,10 +229,11 @@ pub fn run(
         let t = solver.time();
         if let (Some(due), Some(every)) = (next_checkpoint, info.checkpoint_every) {
             if t >= due * (1.0 - 1e-12) {
-                let path = info.checkpoint_dir.join(format!("checkpoint_{t:.6}s.bin"));
+                let path = info.checkpoint_dir.join(checkpoint_name(step0 + steps, t));
                 if let Err(e) = write_checkpoint(&*solver, scene, &path) {
                     progress.println(&format!("checkpoint not written: {e}"));
                 }
+                last_checkpoint_step = Some(steps);
                 next_checkpoint = Some(((t / every).floor() + 1.0) * every);
             }
         }
@@ -270,6 +286,19 @@ pub fn run(
         solver.frame(&mut frame);
         if error.is_none() || finite(&frame) {
             out.write_frame(solver.time(), &frame)?;
+        }
+    }
+    // An interrupted run (Ctrl-C, SIGTERM) that writes checkpoints leaves one of the
+    // state it stopped in, to resume from.
+    if stop == StopReason::Interrupted
+        && info.checkpoint_every.is_some()
+        && last_checkpoint_step != Some(steps)
+    {
+        let path = info
+            .checkpoint_dir
+            .join(checkpoint_name(step0 + steps, solver.time()));
+        if let Err(e) = write_checkpoint(&*solver, scene, &path) {
+            progress.println(&format!("checkpoint not written: {e}"));
         }
     }
     progress.finish();

@@ -501,6 +501,19 @@ impl<T: Real> MpmSolver<T> {
                 reference_point: r.f3()?,
             });
         }
+        // What scene loading checks, checked again: a crafted or corrupt file is an
+        // error here, never a panic later (a keyframed motion without keyframes or
+        // with unsorted times, a non-unit quaternion, a bad shape).
+        for c in &colliders {
+            c.validate()
+                .map_err(|e| CheckpointError::Corrupt(e.to_string()))?;
+        }
+        if !(time.is_finite() && time >= 0.0) {
+            return Err(CheckpointError::Corrupt(format!("time {time} s")));
+        }
+        if !(vmax.is_finite() && vmax >= 0.0) {
+            return Err(CheckpointError::Corrupt(format!("|v|max {vmax} m/s")));
+        }
         let wrenches = (0..nc)
             .map(|_| read_wrench(&mut r))
             .collect::<Res<Vec<_>>>()?;
@@ -552,13 +565,39 @@ impl<T: Real> MpmSolver<T> {
                     volume_ratio: r.t()?,
                 })
             })
-            .collect::<Res<Vec<_>>>()?;
+            .collect::<Res<Vec<PlasticState<T>>>>()?;
         let vol0 = (0..n).map(|_| r.t()).collect::<Res<Vec<T>>>()?;
         let mass = (0..n).map(|_| r.t()).collect::<Res<Vec<T>>>()?;
         let material = (0..n).map(|_| r.u32()).collect::<Res<Vec<u32>>>()?;
         let id = (0..n).map(|_| r.u32()).collect::<Res<Vec<u32>>>()?;
         if let Some(&m) = material.iter().find(|&&m| m as usize >= nm) {
             return Err(CheckpointError::Corrupt(format!("material id {m} ≥ {nm}")));
+        }
+        let (lo, hi) = (self.params.domain_min, self.params.domain_max);
+        for k in 0..n {
+            let inside = (0..3).all(|d| {
+                let q = x[k][d].to_f64();
+                q.is_finite() && q >= lo[d] && q <= hi[d]
+            });
+            let finite = v[k]
+                .iter()
+                .chain(c[k].iter())
+                .chain(f[k].iter())
+                .all(|q| q.is_finite());
+            let positive = vol0[k] > T::zero() && mass[k] > T::zero();
+            if !(inside && finite && positive && vol0[k].is_finite() && mass[k].is_finite()) {
+                return Err(CheckpointError::Corrupt(format!(
+                    "particle in slot {k}: position outside the domain, or a non-finite velocity, C, F, or a non-positive volume or mass"
+                )));
+            }
+        }
+        if let Some(k) = plastic
+            .iter()
+            .position(|p| !(p.plastic_strain.is_finite() && p.volume_ratio.is_finite()))
+        {
+            return Err(CheckpointError::Corrupt(format!(
+                "plastic state {k} is not finite"
+            )));
         }
         let mut slot_of = vec![u32::MAX; n];
         for (slot, &i) in id.iter().enumerate() {

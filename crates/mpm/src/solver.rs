@@ -563,10 +563,41 @@ impl<T: Real> MpmSolver<T> {
             let after = probe_momentum(&self.parts, &pr.ids);
             pr.force = std::array::from_fn(|d| (after[d] - pr.momentum_before[d]) / dt);
         }
+        // A law that failed (a plugin) stops the step with its own message, even where
+        // its failure left no non-finite velocity for the G2P check (a failed plastic
+        // return sets only Fe to NaN): no frame of this state is written.
+        if let Some(e) = self.material_failure() {
+            return Err(e);
+        }
         match res.bad {
             None => Ok(()),
             Some(slot) => Err(self.classify(slot)),
         }
+    }
+
+    /// The first failure a law recorded during the step, located at the first particle
+    /// of that material whose state is not finite (else its first particle).
+    fn material_failure(&self) -> Option<StepError> {
+        let (m, why) = (0..self.materials.len())
+            .find_map(|m| Some((m, self.materials[m].law.take_error()?)))?;
+        let pa = &self.parts;
+        let of_m = |s: &usize| pa.material[*s] as usize == m;
+        let slot = (0..pa.len())
+            .filter(of_m)
+            .find(|&s| {
+                !pa.x[s]
+                    .iter()
+                    .chain(pa.v[s].iter())
+                    .chain(pa.f[s].iter())
+                    .all(|q| q.is_finite())
+            })
+            .or_else(|| (0..pa.len()).find(of_m))
+            .unwrap_or(0);
+        Some(StepError::MaterialFailed {
+            particle: pa.id.get(slot).map_or(0, |&i| i as usize),
+            material: self.materials[m].name.clone(),
+            why: why.to_string(),
+        })
     }
 
     fn classify(&self, slot: usize) -> StepError {

@@ -413,17 +413,21 @@ impl Simulation {
         out
     }
 
-    /// Writes a checkpoint file (written to `path.tmp` and renamed, so a crash never
-    /// leaves a half-written checkpoint under `path`).
+    /// Writes a checkpoint file atomically (`deform_core::output::write_atomic`: a
+    /// temporary name unique to the process and the call, then a rename), so a crash
+    /// never leaves a half-written checkpoint under `path` and two writers never share
+    /// a temporary file.
     pub fn save_checkpoint(&self, path: &Path) -> Result<(), SimError> {
-        let io = |error| SimError::Io {
-            path: path.display().to_string(),
-            error,
-        };
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        std::fs::write(&tmp, self.checkpoint_bytes()).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        use deform_core::output::OutputError;
+        deform_core::output::write_atomic(path, &self.checkpoint_bytes()).map_err(|e| {
+            SimError::Io {
+                path: path.display().to_string(),
+                error: match e {
+                    OutputError::Io { error, .. } => error,
+                    other => std::io::Error::other(other.to_string()),
+                },
+            }
+        })
     }
 
     /// Restores from checkpoint bytes written for the same scene.

@@ -550,31 +550,38 @@ impl Model {
                 .sum::<f64>();
         }
         let hourglass = if self.hg_on {
-            (0..self.len())
+            // Per-particle terms in parallel, summed in a fixed order (fixed chunks, then
+            // the chunk sums in turn): a rayon `sum` splits by the thread count, and this
+            // energy feeds the line search and the series, which must not depend on it.
+            const CHUNK: usize = 256;
+            let n = self.len();
+            let partial: Vec<f64> = (0..n.div_ceil(CHUNK))
                 .into_par_iter()
-                .map(|i| {
-                    let mut e = 0.0;
-                    for q in self.nl.pairs(i) {
-                        let j = self.nl.index[q] as usize;
-                        let eps = if self.cg.quadratic() {
-                            error_vector_quadratic(
-                                &fields.f[i],
-                                &fields.hq[i],
-                                &self.cg.xr[q],
-                                &x[i],
-                                &x[j],
-                            )
-                        } else {
-                            error_vector(&fields.f[i], &self.cg.xr[q], &x[i], &x[j])
-                        };
-                        e += 0.5 * self.hg[q] * eps.norm_squared();
-                    }
-                    e
+                .map(|c| {
+                    (c * CHUNK..((c + 1) * CHUNK).min(n))
+                        .map(|i| self.hourglass_energy_of(i, x, fields))
+                        .sum::<f64>()
                 })
-                .sum()
+                .collect();
+            partial.iter().sum()
         } else {
             0.0
         };
         (elastic, hourglass)
+    }
+
+    /// The hourglass energy of particle `i`'s pairs, J.
+    fn hourglass_energy_of(&self, i: usize, x: &[Vec3<f64>], fields: &Fields) -> f64 {
+        let mut e = 0.0;
+        for q in self.nl.pairs(i) {
+            let j = self.nl.index[q] as usize;
+            let eps = if self.cg.quadratic() {
+                error_vector_quadratic(&fields.f[i], &fields.hq[i], &self.cg.xr[q], &x[i], &x[j])
+            } else {
+                error_vector(&fields.f[i], &self.cg.xr[q], &x[i], &x[j])
+            };
+            e += 0.5 * self.hg[q] * eps.norm_squared();
+        }
+        e
     }
 }

@@ -675,7 +675,7 @@ impl SphSolver {
             .x
             .par_iter()
             .zip(self.v.par_iter())
-            .position_any(|(x, v)| {
+            .position_first(|(x, v)| {
                 !(x.iter().all(|a| a.is_finite()) && v.iter().all(|a| a.is_finite()))
             });
         if let Some(i) = bad {
@@ -703,6 +703,33 @@ impl SphSolver {
             }
         }
         Ok(())
+    }
+
+    /// The first failure a law recorded (a plugin call that panicked or returned NaN),
+    /// located at the first particle of its group whose state is not finite (else the
+    /// group's first particle).
+    fn material_failure(&self) -> Option<StepError> {
+        let g = self.model.groups.iter();
+        let (g, why) = g
+            .clone()
+            .find_map(|g| Some((g, g.material.take_error()?)))?;
+        let finite = |i: usize| {
+            self.x[i]
+                .iter()
+                .chain(self.v[i].iter())
+                .chain(self.fields.fe[i].iter())
+                .all(|a| a.is_finite())
+        };
+        let particle = g
+            .range
+            .clone()
+            .find(|&i| !finite(i))
+            .unwrap_or(g.range.start);
+        Some(StepError::MaterialFailed {
+            particle,
+            material: g.name.clone(),
+            why: why.to_string(),
+        })
     }
 
     fn material_of(&self, i: usize) -> &str {
@@ -787,10 +814,21 @@ impl Solver for SphSolver {
             }
             self.step_explicit(dt);
         } else {
-            self.step_implicit(dt)?;
+            let solved = self.step_implicit(dt);
+            // A law that failed inside the solve is the cause of a failed solve.
+            if let Some(e) = self.material_failure() {
+                self.time += dt;
+                return Err(e);
+            }
+            solved?;
         }
         self.time += dt;
         self.stats.steps += 1;
+        // A law that failed (a plugin: its outputs were set to NaN) stops the step with
+        // its own message; the time has moved, so the driver writes no frame of it.
+        if let Some(e) = self.material_failure() {
+            return Err(e);
+        }
         self.check_state()
     }
 

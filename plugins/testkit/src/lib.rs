@@ -21,13 +21,14 @@ use std::sync::OnceLock;
 pub const PLUGIN_CRATES: [&str; 3] = ["mooney-rivlin", "generalized-mooney-rivlin", "knowles"];
 
 /// The broken fixtures of `tests/fixtures/plugins/` (their `dynamic` feature is default).
-pub const FIXTURE_CRATES: [&str; 6] = [
+pub const FIXTURE_CRATES: [&str; 7] = [
     "fixture-missing-symbol",
     "fixture-future-abi",
     "fixture-wrong-abi",
     "fixture-wrong-size",
     "fixture-panicking-law",
     "fixture-nan-law",
+    "fixture-failing-return",
 ];
 
 /// The workspace root (two levels above this crate).

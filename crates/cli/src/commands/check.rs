@@ -23,7 +23,70 @@ const PARTICLE_BYTES_F64: f64 = 330.0;
 /// Bytes per active grid node (mass, momentum, velocity, block bookkeeping), f64.
 const NODE_BYTES_F64: f64 = 72.0;
 
-fn human_bytes(b: f64) -> String {
+/// The most particles a run takes: particle ids are `u32` (`docs/scenes.md`).
+pub const MAX_PARTICLES: u64 = u32::MAX as u64;
+
+/// An MPM scene's particle count and memory estimate (bytes), as `deform check`
+/// prints them, from the bodies' lattices without sampling them; `None` for SPH.
+pub fn mpm_size(scene: &Scene) -> Option<(u64, f64)> {
+    let m = scene.mpm.as_ref()?;
+    let mut particles = 0u64;
+    let mut nodes = 0.0;
+    for b in &scene.bodies {
+        particles = particles.saturating_add(count_lattice_points(
+            &b.shape,
+            m.domain_min,
+            m.dx,
+            b.particles_per_cell,
+        ));
+        let (lo, hi) = b.shape.bounding_box().unwrap_or(([0.0; 3], [0.0; 3]));
+        // Active 4³-node blocks around the body's box (one block of margin).
+        nodes += (0..3).map(|d| (hi[d] - lo[d]) / m.dx + 8.0).product::<f64>();
+    }
+    let scale = if scene.simulation.precision == Precision::F64 {
+        1.0
+    } else {
+        0.5
+    };
+    Some((
+        particles,
+        scale * (particles as f64 * PARTICLE_BYTES_F64 + nodes * NODE_BYTES_F64),
+    ))
+}
+
+/// Memory the system can still give (Linux `MemAvailable`), bytes.
+pub fn available_memory() -> Option<f64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// Refuses a scene beyond [`MAX_PARTICLES`] or the memory available, before anything
+/// is allocated, with the count and the estimate.
+pub fn check_size(scene: &Scene) -> Result<(), CliError> {
+    let Some((particles, bytes)) = mpm_size(scene) else {
+        return Ok(());
+    };
+    if particles > MAX_PARTICLES {
+        return Err(CliError::input(format!(
+            "the scene has {particles} particles, more than the limit of {MAX_PARTICLES} (particle ids are 32-bit); memory estimate {}: raise dx or lower particles_per_cell",
+            human_bytes(bytes)
+        )));
+    }
+    if let Some(avail) = available_memory() {
+        if bytes > avail {
+            return Err(CliError::input(format!(
+                "the scene has {particles} particles, memory estimate {}, more than the {} this machine has available: raise dx or lower particles_per_cell",
+                human_bytes(bytes),
+                human_bytes(avail)
+            )));
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn human_bytes(b: f64) -> String {
     if b < 1024.0 * 1024.0 {
         format!("{:.0} KiB", b / 1024.0)
     } else if b < 1024.0 * 1024.0 * 1024.0 {

@@ -31,14 +31,21 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
-    /// Write a checkpoint (`checkpoint_<t>s.bin` in the output directory, t the
-    /// simulated time with 6 decimals) every this many simulated seconds.
+    /// Write a checkpoint (`checkpoint_<step>_<t>s.bin` in the output directory, the
+    /// step number with 9 digits, t the simulated time with 6 decimals) every this many
+    /// simulated seconds, and one when the run is interrupted.
     #[arg(long, value_name = "SECONDS")]
     pub checkpoint_every: Option<f64>,
     /// Restore this checkpoint (written by a run of the same scene) and continue from it,
-    /// bit-identically to a run that never stopped.
+    /// bit-identically to a run that never stopped. The output directory's earlier
+    /// output is continued: frames and series rows up to the checkpoint are kept, later
+    /// ones replaced.
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
+    /// Replace the output of an earlier run in the output directory (without it, a run
+    /// into a directory holding frames, series.csv or summary.json refuses to start).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Loads the scene file, or the built-in default: (scene, name for messages).
@@ -67,6 +74,9 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         .num_threads(threads)
         .build()
         .map_err(|e| CliError::run(format!("cannot start {threads} worker threads: {e}")))?;
+    // Count before allocating: a scene too big for the ids or the memory is refused
+    // with its numbers instead of aborting on out-of-memory.
+    super::check::check_size(&scene)?;
     let registry = build::registry(&scene)?;
     let mut solver = pool.install(|| build::solver(&scene, &registry))?;
     if let Some(every) = args.checkpoint_every {
@@ -83,16 +93,42 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     }
     let dir = args.out.clone().unwrap_or_else(|| scene.output.dir.clone());
-    let mut out = RunOutput::create(&dir, &scene.output.fields, &scene.extra_series_columns())
-        .map_err(CliError::run)?;
+    let columns = scene.extra_series_columns();
+    let mut out = if args.resume.is_some() && !args.force {
+        RunOutput::resume(
+            &dir,
+            &scene.output.fields,
+            &columns,
+            driver::first_step(solver.as_ref(), &scene),
+            solver.time(),
+        )
+        .map_err(|e| CliError::input(format!("{e}; pass --out DIR to write the resumed run elsewhere, or --force to replace it")))?
+    } else {
+        let earlier = RunOutput::existing(&dir);
+        if !earlier.is_empty() && !args.force {
+            return Err(CliError::input(format!(
+                "{} holds the output of an earlier run ({}{}); pass --force to replace it, --out DIR to write elsewhere, or --resume CHECKPOINT to continue it",
+                dir.display(),
+                earlier[..earlier.len().min(3)].join(", "),
+                if earlier.len() > 3 {
+                    format!(" and {} more", earlier.len() - 3)
+                } else {
+                    String::new()
+                }
+            )));
+        }
+        RunOutput::create(&dir, &scene.output.fields, &columns).map_err(CliError::run)?
+    };
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupted.clone();
-        // A second Ctrl-C ends the process at once.
+        // Ctrl-C, SIGTERM and SIGHUP (the `termination` feature) stop the run after the
+        // step in progress. A second one ends the process at once, but between two file
+        // writes: no temporary file or half a series line is left.
         let _ = ctrlc::set_handler(move || {
             if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
+                deform_core::output::exit_between_writes(130);
             }
         });
     }

@@ -70,11 +70,26 @@ pub enum Motion {
 }
 
 impl Motion {
-    /// Checks finiteness and keyframe order.
+    /// Checks finiteness, unit orientations and keyframe order.
     pub fn validate(&self) -> Result<(), String> {
         let finite3 = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        // A pose's quaternion is used as a rotation unchecked: it must be unit (a pose
+        // made by `Pose::new` is; one read back from a file might not be).
+        let unit = |p: &Pose| {
+            let q = p.orientation.quaternion();
+            let n = q.norm();
+            if n.is_finite() && (n - 1.0).abs() <= 1e-9 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "orientation must be a unit quaternion, got [{}, {}, {}, {}] (norm {n})",
+                    q.w, q.i, q.j, q.k
+                ))
+            }
+        };
         match self {
             Motion::Static { pose } => {
+                unit(pose)?;
                 if finite3(pose.position.as_slice()) {
                     Ok(())
                 } else {
@@ -86,6 +101,7 @@ impl Motion {
                 linear_velocity,
                 angular_velocity,
             } => {
+                unit(pose)?;
                 if finite3(pose.position.as_slice())
                     && finite3(linear_velocity)
                     && finite3(angular_velocity)

@@ -2,19 +2,48 @@
 
 use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
 use super::OutputError;
 
+/// Held while a file is being written: [`exit_between_writes`] takes it, so that the
+/// process never ends with a temporary file or half a line on disk.
+static WRITING: Mutex<()> = Mutex::new(());
+
+/// Temporary names are unique within the process too (two writers of one path).
+static SERIAL: AtomicU64 = AtomicU64::new(0);
+
+/// Runs `f` while no other file write of this module is in progress.
+pub(crate) fn between_writes<R>(f: impl FnOnce() -> R) -> R {
+    let _guard = WRITING.lock().unwrap_or_else(|e| e.into_inner());
+    f()
+}
+
+/// Ends the process with `code` once no write is in progress (an atomic write or a
+/// series append), and lets none start: a second Ctrl-C leaves only whole files and
+/// no temporary file behind.
+pub fn exit_between_writes(code: i32) -> ! {
+    let _guard = WRITING.lock().unwrap_or_else(|e| e.into_inner());
+    std::process::exit(code)
+}
+
 /// Writes `bytes` to `path` atomically: to a temporary file in the same directory
-/// (`.<name>.tmp-<pid>`), then renamed over `path`, so readers and an interrupted or
-/// killed run see the old file or the new one, never a part. (No fsync: the guarantee
-/// is against process crashes, not power loss.) On failure the temporary file is
-/// removed and `path` is untouched.
+/// (`.<name>.tmp-<pid>-<n>`, unique per process and call), then renamed over `path`,
+/// so readers and an interrupted or killed run see the old file or the new one, never
+/// a part, and two writers never share a temporary file. (No fsync: the guarantee is
+/// against process crashes, not power loss.) On failure the temporary file is removed
+/// and `path` is untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let name = path
         .file_name()
         .map_or("out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let tmp = path.with_file_name(format!(
+        ".{name}.tmp-{}-{}",
+        std::process::id(),
+        SERIAL.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _guard = WRITING.lock().unwrap_or_else(|e| e.into_inner());
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-pub use atomic::write_atomic;
+pub use atomic::{exit_between_writes, write_atomic};
 pub use pvd::PvdIndex;
 pub use series::{SeriesRow, SeriesWriter, SERIES_COLUMNS};
 pub use summary::{StopReason, Summary};
@@ -36,6 +36,14 @@ pub enum OutputError {
         /// The I/O error.
         error: std::io::Error,
     },
+    /// An existing output file cannot be continued.
+    #[error("cannot continue {path}: {why}")]
+    Foreign {
+        /// The file.
+        path: PathBuf,
+        /// What does not fit.
+        why: String,
+    },
 }
 
 impl OutputError {
@@ -45,6 +53,21 @@ impl OutputError {
             error,
         }
     }
+
+    pub(crate) fn foreign(path: &Path, why: &str) -> Self {
+        OutputError::Foreign {
+            path: path.to_path_buf(),
+            why: why.into(),
+        }
+    }
+}
+
+/// Whether `name` is one of the files a run writes into its directory.
+fn is_run_file(name: &str) -> bool {
+    (name.starts_with("frame_") && name.ends_with(".vtu"))
+        || name == "frames.pvd"
+        || name == "series.csv"
+        || name == "summary.json"
 }
 
 /// The files of one run in one directory: `frame_NNNNN.vtu` + `frames.pvd`,
@@ -58,9 +81,24 @@ pub struct RunOutput {
 }
 
 impl RunOutput {
+    /// The run files already in `dir` (frames, `frames.pvd`, `series.csv`,
+    /// `summary.json`), sorted; empty if there are none or `dir` does not exist.
+    pub fn existing(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| is_run_file(n))
+            .collect();
+        names.sort();
+        names
+    }
+
     /// Creates `dir` (and parents) and the series file with its header. Frames and
     /// series files from an earlier run in the same directory are removed, so the
-    /// index and the frames on disk always agree.
+    /// index and the frames on disk always agree (the caller decides whether that
+    /// is allowed: see [`RunOutput::existing`]).
     pub fn create(
         dir: &Path,
         fields: &[Field],
@@ -69,12 +107,7 @@ impl RunOutput {
         std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
         if let Ok(entries) = std::fs::read_dir(dir) {
             for e in entries.flatten() {
-                let name = e.file_name().to_string_lossy().into_owned();
-                let stale = (name.starts_with("frame_") && name.ends_with(".vtu"))
-                    || name == "frames.pvd"
-                    || name == "series.csv"
-                    || name == "summary.json";
-                if stale {
+                if is_run_file(&e.file_name().to_string_lossy()) {
                     std::fs::remove_file(e.path())
                         .map_err(|err| OutputError::io(&e.path(), err))?;
                 }
@@ -85,6 +118,47 @@ impl RunOutput {
             dir: dir.to_path_buf(),
             fields: fields.to_vec(),
             pvd: PvdIndex::default(),
+            series,
+        })
+    }
+
+    /// Continues the output of an earlier run in `dir` from a checkpoint taken after
+    /// step `step` at simulated `time` (s): the frames at times ≤ `time` and the series
+    /// rows of steps ≤ `step` are kept, later frames (their files too) and rows are
+    /// removed, and what the run writes next is appended. The series header must be
+    /// this scene's. Without earlier output this is [`RunOutput::create`].
+    pub fn resume(
+        dir: &Path,
+        fields: &[Field],
+        extra_columns: &[String],
+        step: u64,
+        time: f64,
+    ) -> Result<Self, OutputError> {
+        std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
+        let index = dir.join("frames.pvd");
+        let mut pvd = match std::fs::read_to_string(&index) {
+            Ok(text) => PvdIndex::parse(&text)
+                .ok_or_else(|| OutputError::foreign(&index, "not a frame index written by deform"))?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => PvdIndex::default(),
+            Err(e) => return Err(OutputError::io(&index, e)),
+        };
+        let series = SeriesWriter::resume(&dir.join("series.csv"), extra_columns, step)?;
+        pvd.truncate_after(time);
+        pvd.write(&index)?;
+        // Frames not in the kept index (later ones, or strays of another run) go, so
+        // that the index and the frames on disk agree.
+        let kept: std::collections::HashSet<&str> =
+            pvd.entries().iter().map(|e| e.1.as_str()).collect();
+        for name in Self::existing(dir) {
+            if name.starts_with("frame_") && !kept.contains(name.as_str()) {
+                let p = dir.join(&name);
+                std::fs::remove_file(&p).map_err(|e| OutputError::io(&p, e))?;
+            }
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            fields: fields.to_vec(),
+            pvd,
             series,
         })
     }

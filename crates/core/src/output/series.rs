@@ -52,6 +52,17 @@ pub(crate) fn num(x: f64) -> String {
     }
 }
 
+/// The header line (with its newline).
+fn header(extra_columns: &[String]) -> String {
+    let mut header = SERIES_COLUMNS.join(",");
+    for c in extra_columns {
+        header.push(',');
+        header.push_str(c);
+    }
+    header.push('\n');
+    header
+}
+
 /// Appends rows in whole lines: the header is written atomically at creation, rows
 /// are queued in memory and appended with one `write_all` per flush, so the file
 /// only ever ends at a line boundary.
@@ -65,13 +76,47 @@ pub struct SeriesWriter {
 impl SeriesWriter {
     /// Creates (truncates) the file with its header.
     pub fn create(path: &Path, extra_columns: &[String]) -> Result<Self, OutputError> {
-        let mut header = SERIES_COLUMNS.join(",");
-        for c in extra_columns {
-            header.push(',');
-            header.push_str(c);
+        write_atomic(path, header(extra_columns).as_bytes())?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            columns: SERIES_COLUMNS.len() + extra_columns.len(),
+            pending: String::new(),
+        })
+    }
+
+    /// Continues the file of an earlier run: its header must be this one; the rows of
+    /// steps ≤ `last_step` are kept (rewritten atomically), later rows and a trailing
+    /// partial line are dropped, and new rows are appended after them. A missing file is
+    /// created with its header.
+    pub fn resume(
+        path: &Path,
+        extra_columns: &[String],
+        last_step: u64,
+    ) -> Result<Self, OutputError> {
+        let head = header(extra_columns);
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(path, extra_columns),
+            Err(e) => return Err(OutputError::io(path, e)),
+        };
+        if !text.starts_with(&head) {
+            return Err(OutputError::foreign(
+                path,
+                "its columns are not this scene's (another scene's output?)",
+            ));
         }
-        header.push('\n');
-        write_atomic(path, header.as_bytes())?;
+        let mut kept = head.clone();
+        for line in text[head.len()..].split_inclusive('\n') {
+            let step = line.split(',').next().and_then(|c| c.parse::<u64>().ok());
+            match step {
+                Some(s) if s <= last_step && line.ends_with('\n') => kept.push_str(line),
+                Some(_) => break,
+                None => return Err(OutputError::foreign(path, "a row does not start with a step number")),
+            }
+        }
+        if kept.len() != text.len() {
+            write_atomic(path, kept.as_bytes())?;
+        }
         Ok(Self {
             path: path.to_path_buf(),
             columns: SERIES_COLUMNS.len() + extra_columns.len(),
@@ -101,13 +146,16 @@ impl SeriesWriter {
         if self.pending.is_empty() {
             return Ok(());
         }
-        let mut f = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&self.path)
-            .map_err(|e| OutputError::io(&self.path, e))?;
-        f.write_all(self.pending.as_bytes())
-            .and_then(|_| f.flush())
-            .map_err(|e| OutputError::io(&self.path, e))?;
+        // Whole lines: an exit waits for the append (`exit_between_writes`).
+        super::atomic::between_writes(|| {
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&self.path)
+                .map_err(|e| OutputError::io(&self.path, e))?;
+            f.write_all(self.pending.as_bytes())
+                .and_then(|_| f.flush())
+                .map_err(|e| OutputError::io(&self.path, e))
+        })?;
         self.pending.clear();
         Ok(())
     }

@@ -131,9 +131,14 @@ impl PluginLibrary {
         if !path.exists() {
             return Err(ctx.e("no such file"));
         }
+        // The file the user named, never a search: `dlopen` looks a name without a `/`
+        // (a bare `libfoo.so`, as a scene in the current directory gives) up on the
+        // library path, where a library of the same name would be loaded instead.
+        let absolute = std::path::absolute(path)
+            .map_err(|e| ctx.e(format!("cannot make the path absolute: {e}")))?;
         // SAFETY: loading a library runs its initialisers; a deform plugin is trusted
         // code the user asked for (documented in docs/plugins.md).
-        let lib = unsafe { libloading::Library::new(path) }
+        let lib = unsafe { libloading::Library::new(&absolute) }
             .map_err(|e| ctx.e(format!("cannot load as a shared library: {e}")))?;
         let symbol = format!("{ENTRY_SYMBOL}\0");
         // SAFETY: the symbol, if present, has the documented type (that is what the
@@ -674,6 +679,11 @@ thread_local! {
         const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new(), Vec::new())) };
 }
 
+thread_local! {
+    /// Per-thread f64 plastic states of the f32 path.
+    static STATES: std::cell::RefCell<Vec<PlasticState<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 fn nan_mat<T: Real>() -> Mat3<T> {
     Mat3::from_element(T::lit(f64::NAN))
 }
@@ -865,15 +875,26 @@ impl Material<f32> for PluginMaterial {
         if !self.plastic {
             return 0;
         }
-        let mut flowed = 0;
-        for (f, s) in fe.iter_mut().zip(state.iter_mut()) {
-            if let Some((nf, ns)) = Material::<f32>::plastic_return(self, f, s) {
-                *f = nf;
-                *s = ns;
-                flowed += 1;
-            }
-        }
-        flowed
+        // One call for the batch through the f64 path, which on failure records the
+        // error and sets Fe to NaN (so the failure reaches the solver's guards as in
+        // f64; a particle that does not flow keeps its f32 values exactly).
+        SCRATCH.with_borrow_mut(|(a, _, _, _)| {
+            STATES.with_borrow_mut(|s64| {
+                widen(fe, a);
+                s64.clear();
+                s64.extend(state.iter().map(|s| PlasticState {
+                    plastic_strain: s.plastic_strain as f64,
+                    volume_ratio: s.volume_ratio as f64,
+                }));
+                let flowed = Material::<f64>::plastic_return_batch(self, a, s64);
+                for ((f, s), (a, b)) in fe.iter_mut().zip(state.iter_mut()).zip(a.iter().zip(s64.iter())) {
+                    *f = a.map(|v| v as f32);
+                    s.plastic_strain = b.plastic_strain as f32;
+                    s.volume_ratio = b.volume_ratio as f32;
+                }
+                flowed
+            })
+        })
     }
 }
 
