@@ -65,9 +65,10 @@ pub struct RunInfo {
 }
 
 /// Checkpoint file header: the format of `deform_sim::Simulation::save_checkpoint`
-/// (magic, version, scene hash), followed by the solver's state.
+/// (magic, version, the scene's physics hash), followed by the solver's state.
+/// (Version 1 held the hash of the scene text.)
 const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
-const CHECKPOINT_VERSION: u32 = 1;
+const CHECKPOINT_VERSION: u32 = 2;
 
 /// Writes `solver`'s checkpoint to `path` (atomically: `deform_core::output::write_atomic`).
 pub fn write_checkpoint(
@@ -78,8 +79,8 @@ pub fn write_checkpoint(
     let mut out = Vec::new();
     out.extend_from_slice(&CHECKPOINT_MAGIC);
     out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
-    out.extend_from_slice(&(scene.hash.len() as u32).to_le_bytes());
-    out.extend_from_slice(scene.hash.as_bytes());
+    out.extend_from_slice(&(scene.physics_hash.len() as u32).to_le_bytes());
+    out.extend_from_slice(scene.physics_hash.as_bytes());
     if !solver.save_state(&mut out) {
         return Err("this solver cannot write checkpoints".into());
     }
@@ -110,11 +111,11 @@ pub fn restore_checkpoint(
     }
     let n = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
     let hash = bytes.get(16..16 + n).ok_or("truncated checkpoint header")?;
-    if hash != scene.hash.as_bytes() {
+    if hash != scene.physics_hash.as_bytes() {
         return Err(format!(
-            "checkpoint was written for scene {}, not this one ({})",
+            "checkpoint was written for scene {}, not this one ({}): a material, body, collider, probe or solver setting differs (comments, end_time, threads and [output] may change)",
             String::from_utf8_lossy(hash),
-            scene.hash
+            scene.physics_hash
         ));
     }
     solver.restore_state(&bytes[16 + n..])

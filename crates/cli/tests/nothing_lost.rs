@@ -126,3 +126,46 @@ fn a_plain_run_refuses_a_folder_holding_another_runs_output() {
     assert_eq!(files(&o).len(), before.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_run_continues_past_its_end_time_after_harmless_edits() {
+    let dir = scratch("continue-past-end");
+    // Fixed dt, frames every 0.01 s: a run to 0.1 s continued to 0.15 s writes what a
+    // run to 0.15 s writes.
+    let edit = |end: &str, extra: &str| {
+        let p = jelly(&dir, end);
+        let t = std::fs::read_to_string(&p).unwrap();
+        let t = replace(&t, "dt = \"auto\"", "dt = 5e-4");
+        let t = replace(&t, "frame_every = 0.02", "frame_every = 0.01");
+        let t = replace(&t, "[output]", &format!("{extra}[output]"));
+        std::fs::write(&p, t).unwrap();
+    };
+    edit("0.1", "");
+    let args = ["run", "scene.toml", "--quiet", "--checkpoint-every", "0.05"];
+    let out = run_in(&dir, &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let o = dir.join("out");
+    let last = dir.join("out").join(checkpoints(&o).last().unwrap());
+    // A later end time and a comment: the checkpoint still fits.
+    edit("0.15", "# continued to 0.15 s\n");
+    let mut a = args.to_vec();
+    a.extend(["--resume", last.to_str().unwrap()]);
+    let out = run_in(&dir, &a);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = run_in(&dir, &[&args[..], &["--out", "straight"]].concat());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (x, y) = (files(&o), files(&dir.join("straight")));
+    assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>());
+    for (name, bytes) in &x {
+        assert!(y[name] == *bytes, "{name} differs from the straight run");
+    }
+    assert_eq!(read_summary(&o)["simulated_time"], 0.15);
+    // A physical edit (the stiffness) is refused, naming what may differ.
+    let p = dir.join("scene.toml");
+    let t = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, replace(&t, "youngs_modulus = 5.0e4", "youngs_modulus = 6.0e4")).unwrap();
+    let out = run_in(&dir, &a);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("checkpoint was written for scene"), "{}", stderr(&out));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -191,8 +191,11 @@ fn resume_refuses_a_checkpoint_of_another_scene() {
     );
     assert!(out.status.success(), "{}", stderr(&out));
     let ck = dir.join("out").join(&checkpoints(&dir.join("out"))[0]);
-    // Same scene with another end time: another hash.
-    jelly(&dir, "0.06", "");
+    // Same scene with another stiffness: another physics hash (another end time would
+    // be accepted: `nothing_lost.rs`).
+    let p = jelly(&dir, "0.05", "");
+    let t = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, replace(&t, "youngs_modulus = 5.0e4", "youngs_modulus = 6.0e4")).unwrap();
     let out = run_in(
         &dir,
         &[

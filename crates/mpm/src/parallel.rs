@@ -20,8 +20,11 @@
 //!   (counting sort in `Grid::bin`), so the particle sets of distinct blocks are
 //!   disjoint.
 //!
-//! Indices are bounds-checked (`debug_assert!` in debug, and by construction: every
-//! index comes from `order` or a block id below the slice length divided by 64).
+//! Indices are bounds-checked with `assert!` in every build (one compare per call: per
+//! grid block in P2G, per particle in G2P, against hundreds of flops of work), besides
+//! holding by construction (every index comes from `order` or a block id below the
+//! slice length divided by 64): a broken invariant panics instead of writing out of
+//! bounds.
 
 use std::marker::PhantomData;
 
@@ -57,7 +60,7 @@ impl<'a, X> DisjointSlice<'a, X> {
     #[inline(always)]
     #[allow(clippy::mut_from_ref)]
     pub(crate) unsafe fn get_mut(&self, i: usize) -> &mut X {
-        debug_assert!(i < self.len);
+        assert!(i < self.len, "index {i} out of a slice of {}", self.len);
         // SAFETY: in bounds and exclusive by the caller's contract.
         unsafe { &mut *self.ptr.add(i) }
     }
@@ -69,7 +72,11 @@ impl<'a, X> DisjointSlice<'a, X> {
     #[inline(always)]
     #[allow(clippy::mut_from_ref)]
     pub(crate) unsafe fn range_mut(&self, start: usize, n: usize) -> &mut [X] {
-        debug_assert!(start + n <= self.len);
+        assert!(
+            start <= self.len && n <= self.len - start,
+            "range {start}..{start}+{n} out of a slice of {}",
+            self.len
+        );
         // SAFETY: in bounds and exclusive by the caller's contract.
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), n) }
     }

@@ -171,6 +171,14 @@ impl<T: Real> MpmSolver<T> {
         for c in &colliders {
             c.validate()?;
         }
+        // Particle ids and indices are u32.
+        let total: usize = bodies.iter().map(|b| b.positions.len()).sum();
+        if total > u32::MAX as usize {
+            return Err(bad_param(
+                "bodies",
+                format!("{total} particles, more than {} (ids are 32-bit)", u32::MAX),
+            ));
+        }
         let mut parts = Particles::<T>::default();
         for (bi, body) in bodies.iter().enumerate() {
             let group = materials

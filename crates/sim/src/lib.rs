@@ -96,8 +96,9 @@ pub enum SimError {
 
 /// First bytes of a checkpoint file.
 pub const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
-/// Checkpoint file format version.
-pub const CHECKPOINT_VERSION: u32 = 1;
+/// Checkpoint file format version (2: the header holds the scene's physics hash,
+/// `Scene::physics_hash`, so harmless edits keep checkpoints valid).
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 /// How `step()` chooses dt.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,7 +158,7 @@ impl Simulation {
             TimeStep::Fixed(dt) => StepSize::Fixed(dt),
             TimeStep::Auto => StepSize::Stable,
         };
-        Ok(Self::from_solver(solver, scene.hash.clone(), step_size))
+        Ok(Self::from_solver(solver, scene.physics_hash.clone(), step_size))
     }
 
     /// Wraps an existing solver. `scene_hash` identifies the setup in checkpoints

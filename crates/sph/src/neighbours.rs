@@ -74,6 +74,11 @@ impl NeighbourLists {
 
     /// Builds the lists for rest positions `x0`.
     pub fn build(x0: &[Vec3<f64>], rule: NeighbourRule) -> Self {
+        assert!(
+            x0.len() <= u32::MAX as usize,
+            "{} particles: neighbour indices are 32-bit",
+            x0.len()
+        );
         let n = x0.len();
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); n];
         let mut radius = vec![0.0; n];

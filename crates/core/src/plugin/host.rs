@@ -96,7 +96,13 @@ impl ErrBuf {
         b.buf.ptr = b.bytes.as_mut_ptr();
         b
     }
+    /// The buffer for the next call: its data pointer re-derived from the bytes now
+    /// (a pointer taken once and kept across later `&mut` borrows of the bytes would
+    /// not be valid for the plugin's writes), its length reset.
     fn ptr(&mut self) -> *mut ErrorBuffer {
+        self.buf.ptr = self.bytes.as_mut_ptr();
+        self.buf.capacity = ERROR_CAPACITY;
+        self.buf.len = 0;
         &mut self.buf
     }
     fn message(&self) -> String {
@@ -168,8 +174,10 @@ impl PluginLibrary {
         if ptr.is_null() {
             return Err(ctx.e(format!("`{ENTRY_SYMBOL}` returned a null descriptor")));
         }
-        // SAFETY: every version's descriptor starts with the header.
-        let header: DescriptorHeader = unsafe { std::ptr::read(ptr as *const DescriptorHeader) };
+        // SAFETY: every version's descriptor starts with the header. Read unaligned: the
+        // plugin's static need not have this build's alignment.
+        let header: DescriptorHeader =
+            unsafe { std::ptr::read_unaligned(ptr as *const DescriptorHeader) };
         if header.abi_version != ABI_VERSION {
             return Err(ctx.e(format!(
                 "descriptor declares ABI version {}.{}, this deform loads ABI {ABI_VERSION} (up to {ABI_VERSION}.{ABI_MINOR})",
@@ -185,7 +193,7 @@ impl PluginLibrary {
             )));
         }
         // SAFETY: `size` ≥ our descriptor's size: the 1.0 prefix is readable.
-        let desc: PluginDescriptor = unsafe { std::ptr::read(ptr) };
+        let desc: PluginDescriptor = unsafe { std::ptr::read_unaligned(ptr) };
         let info = Self::read_info(&ctx, &desc)?;
         let required = [
             ("create", desc.create.is_some()),
@@ -238,14 +246,14 @@ impl PluginLibrary {
         let mut params = Vec::with_capacity(d.n_params);
         for i in 0..d.n_params {
             // SAFETY: `params` has `n_params` entries (ABI contract).
-            let p: ParamSpecAbi = unsafe { *d.params.add(i) };
+            let p: ParamSpecAbi = unsafe { d.params.add(i).read_unaligned() };
             let pname = s(p.name, "params.name")?;
             if pname.is_empty() || p.min.is_nan() || p.max.is_nan() || p.min > p.max {
                 return Err(ctx.e(format!(
                     "descriptor of `{name}`: parameter #{i} `{pname}` has an invalid name or range"
                 )));
             }
-            params.push(ParamSpec {
+            let spec = ParamSpec {
                 name: intern(&pname),
                 unit: intern(&s(p.unit, "params.unit")?),
                 default: (p.has_default != 0).then_some(p.default),
@@ -254,7 +262,16 @@ impl PluginLibrary {
                 max: p.max,
                 max_inclusive: p.max_inclusive != 0,
                 doc: intern(&s(p.doc, "params.doc")?),
-            });
+            };
+            // A default passes the check a user's value passes.
+            if let Some(d) = spec.default {
+                spec.check(d).map_err(|e| {
+                    ctx.e(format!(
+                        "descriptor of `{name}`: the default of parameter `{pname}` fails its own range: {e}"
+                    ))
+                })?;
+            }
+            params.push(spec);
         }
         Ok(MaterialInfo {
             summary: s(d.summary, "summary")?,
@@ -1002,5 +1019,56 @@ impl MaterialRegistry {
                 })
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::ParamSpec;
+    use crate::plugin::{descriptor, MaterialPlugin};
+
+    struct Toy;
+    impl<T: Real> Material<T> for Toy {
+        fn energy_density(&self, _f: &Mat3<T>) -> T {
+            T::zero()
+        }
+        fn first_piola(&self, _f: &Mat3<T>) -> Mat3<T> {
+            Mat3::zeros()
+        }
+        fn first_piola_differential(&self, _f: &Mat3<T>, _df: &Mat3<T>) -> Mat3<T> {
+            Mat3::zeros()
+        }
+        fn p_wave_modulus(&self) -> T {
+            T::one()
+        }
+    }
+
+    /// A schema whose default (−1) fails its own range (> 0).
+    struct BadDefault;
+    impl MaterialPlugin for BadDefault {
+        type Law<T: Real> = Toy;
+        const NAME: &'static str = "bad-default";
+        const SUMMARY: &'static str = "";
+        const ENERGY: &'static str = "";
+        const SOURCE: &'static str = "";
+        const PARAMS: &'static [ParamSpec] =
+            &[ParamSpec::positive("mu", "Pa", "modulus").with_default(-1.0)];
+        fn create<T: Real>(_p: Params) -> Result<Toy, MaterialError> {
+            Ok(Toy)
+        }
+    }
+
+    #[test]
+    fn a_schema_default_outside_its_range_is_refused_at_load() {
+        let d = descriptor::<BadDefault>();
+        let ctx = Err2 {
+            plugin: "libbad.so".into(),
+        };
+        let e = PluginLibrary::read_info(&ctx, d.get()).unwrap_err().to_string();
+        assert!(
+            e.contains("libbad.so") && e.contains("default of parameter `mu`"),
+            "{e}"
+        );
     }
 }

@@ -448,6 +448,10 @@ pub struct Scene {
     pub origin: String,
     /// SHA-256 of the scene text, hex.
     pub hash: String,
+    /// SHA-256 of what the physics depends on (the tables without comments, layout,
+    /// `end_time`, `threads` and `[output]`), hex: checkpoints are tied to it, so a
+    /// run can be continued past its end time or after a comment was edited.
+    pub physics_hash: String,
     /// `[simulation]`.
     pub simulation: Simulation,
     /// `[mpm]` (required when solver = "mpm").

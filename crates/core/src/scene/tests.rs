@@ -620,3 +620,35 @@ fn mesh_collider_errors_are_located() {
         &["`body.shape` is \"mesh\", which only colliders support"],
     );
 }
+
+/// The physics hash ignores comments, layout, `end_time`, `threads` and `[output]`, and
+/// changes with anything a step depends on (issue 13: a checkpoint survives harmless
+/// edits).
+#[test]
+fn physics_hash_ignores_harmless_edits_only() {
+    let h = |t: &str| Scene::parse(t, "s.toml").unwrap().physics_hash;
+    let base = h(GOOD);
+    assert_eq!(base.len(), 64);
+    let harmless = [
+        GOOD.replace("end_time = 0.3", "end_time = 0.9  # longer"),
+        GOOD.replace("[mpm]", "# a comment\n\n[mpm]"),
+        GOOD.replace("dt = 1e-4", "dt = 0.0001\nthreads = 3"),
+        GOOD.replace("frame_every = 0.01", "frame_every = 0.02\ndir = \"elsewhere\""),
+        GOOD.replace("stiffness = 1e5\ndensity = 1000", "density = 1000\nstiffness = 100000.0"),
+    ];
+    for t in &harmless {
+        assert_eq!(h(t), base, "{t}");
+        assert_ne!(Scene::parse(t, "s.toml").unwrap().hash, Scene::parse(GOOD, "s.toml").unwrap().hash);
+    }
+    let physical = [
+        GOOD.replace("stiffness = 1e5", "stiffness = 2e5"),
+        GOOD.replace("dt = 1e-4", "dt = 2e-4"),
+        GOOD.replace("friction = 0.3", "friction = 0.4"),
+        GOOD.replace("dx = 0.015625", "dx = 0.03125"),
+        GOOD.replace("gravity = [0.0, -9.81, 0.0]", "gravity = [0.0, -9.8, 0.0]"),
+        GOOD.replace("velocity = [0.0, -1.0, 0.0]", "velocity = [0.0, -1.5, 0.0]"),
+    ];
+    for t in &physical {
+        assert_ne!(h(t), base, "{t}");
+    }
+}

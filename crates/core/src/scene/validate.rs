@@ -234,6 +234,7 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
 
     Ok(Scene {
         origin: origin.to_string(),
+        physics_hash: physics_hash(text),
         hash,
         simulation,
         mpm,
@@ -244,6 +245,29 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
         probes,
         output,
     })
+}
+
+/// SHA-256 (hex) of what the physics depends on: the scene's tables in a canonical form
+/// (keys sorted, numbers and strings re-printed, no comments or layout) without
+/// `simulation.end_time`, `simulation.threads` and `[output]` (results are the same for
+/// every thread count; the end and the outputs do not change a step).
+fn physics_hash(text: &str) -> String {
+    use sha2::Digest;
+    let canonical = match text.parse::<toml::Table>() {
+        Ok(mut t) => {
+            if let Some(toml::Value::Table(sim)) = t.get_mut("simulation") {
+                sim.remove("end_time");
+                sim.remove("threads");
+            }
+            t.remove("output");
+            toml::to_string(&t).unwrap_or_else(|_| text.to_string())
+        }
+        Err(_) => text.to_string(),
+    };
+    sha2::Sha256::digest(canonical.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 fn simulation(ctx: &Ctx, s: &raw::RawSimulation) -> Result<Simulation, SceneError> {
