@@ -1,5 +1,5 @@
-//! Implicit SPH is bit-identical across thread counts (issue 13): the cantilever for a
-//! few steps on 1 and on 2 threads, by Newton, Newton with a reused factor and the
+//! Implicit SPH is bit-identical across thread counts (issue 13): the cantilever (at
+//! 0.1 m spacing) for a few steps on 1 and on 2 threads, by Newton, Newton with a reused factor and the
 //! quasi-Newton method, gives the same `series.csv` in every column, byte for byte.
 
 mod common;
@@ -11,6 +11,8 @@ fn implicit_sph_series_are_the_same_on_one_and_two_threads() {
     let base = scene_text("cantilever.toml");
     let base = replace(&base, "end_time = 2.0", "end_time = 0.016");
     let base = replace(&base, "frame_every = 0.05", "frame_every = 0.008");
+    // 0.1 m spacing (39 × 5 × 5 = 975 particles): the same beam, a short test.
+    let base = replace(&base, "spacing = 0.05", "spacing = 0.1");
     for (name, solver) in [
         ("newton", "nonlinear_solver = \"newton\"\nnewton_tolerance = 1e-6"),
         (

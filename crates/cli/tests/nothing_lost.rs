@@ -169,3 +169,104 @@ fn a_run_continues_past_its_end_time_after_harmless_edits() {
     assert!(stderr(&out).contains("checkpoint was written for scene"), "{}", stderr(&out));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Spawns `deform run scene.toml --quiet ARGS` in `dir` and waits for `out/frame_00002.vtu`.
+fn spawn_and_wait(dir: &Path, args: &[&str]) -> std::process::Child {
+    let child = deform()
+        .current_dir(dir)
+        .args(["run", "scene.toml", "--quiet"])
+        .args(args)
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !dir.join("out").join("frame_00002.vtu").exists() {
+        assert!(t0.elapsed().as_secs() < 120, "no frames written");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child
+}
+
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = std::process::Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+#[test]
+fn sigterm_stops_like_ctrl_c_and_leaves_a_checkpoint_to_resume_from() {
+    let dir = scratch("sigterm");
+    jelly(&dir, "30.0");
+    let mut child = spawn_and_wait(&dir, &["--checkpoint-every", "100"]);
+    signal(&child, "-TERM");
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(1), "SIGTERM is handled: {status:?}");
+    let o = dir.join("out");
+    let s = read_summary(&o);
+    assert_eq!(s["stop_reason"], "interrupted");
+    let t = s["simulated_time"].as_f64().unwrap();
+    // The final frame is the state it stopped in, and a checkpoint of it was written
+    // (none was due: one every 100 s).
+    assert_eq!(pvd_frames(&o).last().unwrap().0, t);
+    let cks = checkpoints(&o);
+    assert_eq!(cks.len(), 1, "{cks:?}");
+    assert!(cks[0].ends_with(&format!("_{t:.6}s.bin")), "{cks:?} vs t = {t}");
+    assert_no_temporaries(&o);
+    // Resuming from it (to an end time a little later) continues the same folder.
+    let p = jelly(&dir, &format!("{}", t + 0.01));
+    assert!(p.exists());
+    let ck = o.join(&cks[0]);
+    let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--resume", ck.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (_, rows) = read_series(&o.join("series.csv"));
+    let steps: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    assert!(steps.windows(2).all(|w| w[1] == w[0] + 1.0), "rows are continuous");
+    assert!((rows.last().unwrap()[1] - (t + 0.01)).abs() < 1e-9);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_second_ctrl_c_leaves_whole_files_and_no_temporaries() {
+    let dir = scratch("second-ctrl-c");
+    jelly(&dir, "30.0");
+    // Frames every step: the process is almost always writing when the signals come.
+    let p = dir.join("scene.toml");
+    let t = std::fs::read_to_string(&p).unwrap();
+    std::fs::write(&p, replace(&t, "frame_every = 0.02", "frame_every = 1e-6")).unwrap();
+    for round in 0..5 {
+        let _ = std::fs::remove_dir_all(dir.join("out"));
+        let mut child = spawn_and_wait(&dir, &["--checkpoint-every", "0.001"]);
+        signal(&child, "-INT");
+        signal(&child, "-INT");
+        let status = child.wait().unwrap();
+        assert!(matches!(status.code(), Some(1) | Some(130)), "{status:?}");
+        let o = dir.join("out");
+        assert_no_temporaries(&o);
+        let series = std::fs::read_to_string(o.join("series.csv")).unwrap();
+        assert!(series.ends_with('\n'), "round {round}: a partial series line");
+        // The index names only frames that exist.
+        for (_, f) in pvd_frames(&o) {
+            assert!(o.join(&f).exists(), "round {round}: {f} indexed but missing");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_scene_too_big_for_the_ids_or_the_memory_is_refused_before_allocating() {
+    let dir = scratch("too-big");
+    for (dx, needle) in [("0.0002", "more than the limit of 4294967295"), ("0.0006", "available")] {
+        let p = jelly(&dir, "0.1");
+        let t = std::fs::read_to_string(&p).unwrap();
+        std::fs::write(&p, replace(&t, "dx = 0.0208333333333333", &format!("dx = {dx}"))).unwrap();
+        let t0 = std::time::Instant::now();
+        let out = run_in(&dir, &["run", "scene.toml", "--quiet"]);
+        let e = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{e}");
+        assert!(e.contains("particles") && e.contains("memory estimate") && e.contains(needle), "{e}");
+        assert!(t0.elapsed().as_secs() < 20, "counted, not sampled");
+        assert!(!dir.join("out").exists(), "nothing written");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

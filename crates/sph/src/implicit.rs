@@ -391,7 +391,7 @@ impl ImplicitState {
             let too_big = params.linear == LinearSolver::Auto && sym.len_val() > 150_000_000;
             if !too_big {
                 l_values = vec![0.0; sym.len_val()];
-                let par = faer::get_global_parallelism();
+                let par = FAER_PAR;
                 let req = sym
                     .factorize_numeric_llt_scratch::<f64>(par, Default::default())
                     .or(sym.solve_in_place_scratch::<f64>(1, par));
@@ -562,7 +562,7 @@ impl ImplicitState {
     fn solve(&mut self, params: &NewtonParams) -> Result<(usize, bool), String> {
         let n = self.grad.len();
         if let (Some(sym), Some(mem)) = (self.cholesky.as_ref(), self.mem.as_mut()) {
-            let par = faer::get_global_parallelism();
+            let par = FAER_PAR;
             let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
             let res = sym.factorize_numeric_llt::<f64>(
                 &mut self.l_values,
@@ -596,7 +596,7 @@ impl ImplicitState {
         let (Some(sym), Some(mem)) = (self.cholesky.as_ref(), self.mem.as_mut()) else {
             return false;
         };
-        let par = faer::get_global_parallelism();
+        let par = FAER_PAR;
         let llt =
             faer::sparse::linalg::cholesky::LltRef::<'_, usize, f64>::new(sym, &self.l_values);
         self.dx.copy_from_slice(&self.grad);
@@ -688,6 +688,12 @@ fn place(x: &mut [Vec3<f64>], base: &[Vec3<f64>], dx: &[f64], free: &[u32], s: f
         x[i] = base[i] + Vec3::new(dx[3 * fi], dx[3 * fi + 1], dx[3 * fi + 2]) * s;
     }
 }
+
+/// faer's parallelism for the sparse Cholesky factorisation and solves: sequential.
+/// With faer's global (rayon) parallelism the cantilever's Newton steps differed in the
+/// last bits between 1 and 2 threads; results must not depend on the thread count
+/// (`crates/cli/tests/implicit_threads.rs`).
+pub(crate) const FAER_PAR: faer::Par = faer::Par::Seq;
 
 /// aᵀb with eight partial sums.
 fn dot(a: &[f64], b: &[f64]) -> f64 {

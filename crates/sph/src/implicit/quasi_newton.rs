@@ -129,7 +129,7 @@ impl LaplacianFactor {
             (Err(_), b) => b,
         }
         .map_err(|e| SphError::Linear(format!("{e:?}")))?;
-        let par = faer::get_global_parallelism();
+        let par = crate::implicit::FAER_PAR;
         let req = cholesky
             .factorize_numeric_llt_scratch::<f32>(par, Default::default())
             .or(cholesky.solve_in_place_scratch::<f32>(3, par));
@@ -165,7 +165,7 @@ impl LaplacianFactor {
             let d = self.diag[l];
             self.values[d] = (self.stiffness[d] + weight * model.mass[p as usize]) as f32;
         }
-        let par = faer::get_global_parallelism();
+        let par = crate::implicit::FAER_PAR;
         let a = SparseColMatRef::new(self.symbolic.as_ref(), &self.values);
         self.cholesky
             .factorize_numeric_llt::<f32>(
