@@ -25,13 +25,35 @@ fn solver() -> MpmSolver<f64> {
         .expect("a built-in law");
     let h = 1.0 / 32.0;
     let positions = (0..27)
-        .map(|i| [0.45 + h * (i % 3) as f64, 0.3 + h * (i / 3 % 3) as f64, 0.45 + h * (i / 9) as f64])
+        .map(|i| {
+            [
+                0.45 + h * (i % 3) as f64,
+                0.3 + h * (i / 3 % 3) as f64,
+                0.45 + h * (i / 9) as f64,
+            ]
+        })
         .collect();
     let body = Body::new(0, positions, Volume::Uniform(h * h * h));
-    let ground = Collider::new_static("ground", Shape::HalfSpace { normal: [0.0, 1.0, 0.0] }, [0.0, 0.2, 0.0]);
-    let materials = vec![MaterialGroup { name: "jelly".into(), law, density: 1000.0 }];
-    MpmSolver::new(MpmParams::new([0.0; 3], [1.0; 3], 1.0 / 16.0), materials, vec![body], vec![ground], vec![])
-        .expect("a valid setup")
+    let ground = Collider::new_static(
+        "ground",
+        Shape::HalfSpace {
+            normal: [0.0, 1.0, 0.0],
+        },
+        [0.0, 0.2, 0.0],
+    );
+    let materials = vec![MaterialGroup {
+        name: "jelly".into(),
+        law,
+        density: 1000.0,
+    }];
+    MpmSolver::new(
+        MpmParams::new([0.0; 3], [1.0; 3], 1.0 / 16.0),
+        materials,
+        vec![body],
+        vec![ground],
+        vec![],
+    )
+    .expect("a valid setup")
 }
 
 thread_local! {

@@ -13,13 +13,20 @@ fn implicit_sph_series_are_the_same_on_one_and_two_threads() {
     let base = replace(&base, "frame_every = 0.05", "frame_every = 0.008");
     // 0.1 m spacing (39 × 5 × 5 = 975 particles): the same beam, a short test.
     let base = replace(&base, "spacing = 0.05", "spacing = 0.1");
+    let base = replace(&base, "min = [3.35, -1.0, -1.0]", "min = [3.3, -1.0, -1.0]");
     for (name, solver) in [
-        ("newton", "nonlinear_solver = \"newton\"\nnewton_tolerance = 1e-6"),
+        (
+            "newton",
+            "nonlinear_solver = \"newton\"\nnewton_tolerance = 1e-6",
+        ),
         (
             "newton-reused",
             "nonlinear_solver = \"newton\"\nreuse_factorisation = true\nnewton_tolerance = 1e-6",
         ),
-        ("quasi-newton", "nonlinear_solver = \"quasi-newton\"\nnewton_tolerance = 0.01"),
+        (
+            "quasi-newton",
+            "nonlinear_solver = \"quasi-newton\"\nnewton_tolerance = 0.01",
+        ),
     ] {
         let text = replace(
             &base,
@@ -43,7 +50,11 @@ fn implicit_sph_series_are_the_same_on_one_and_two_threads() {
                     &out_dir,
                 ],
             );
-            assert!(out.status.success(), "{name} on {threads}: {}", stderr(&out));
+            assert!(
+                out.status.success(),
+                "{name} on {threads}: {}",
+                stderr(&out)
+            );
             series.push(std::fs::read_to_string(dir.join(&out_dir).join("series.csv")).unwrap());
         }
         let (a, b) = (&series[0], &series[1]);

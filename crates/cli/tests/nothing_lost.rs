@@ -84,7 +84,11 @@ fn a_resume_into_the_first_runs_folder_continues_its_output() {
     // A folder the first run wrote more into (a later frame and a row past the
     // checkpoint, as a run killed later leaves): the later parts are replaced.
     let series = String::from_utf8(before["series.csv"].clone()).unwrap();
-    std::fs::write(o.join("series.csv"), format!("{series}99999,1,1,1,1,1,1,1,1,1,1")).unwrap();
+    std::fs::write(
+        o.join("series.csv"),
+        format!("{series}99999,1,1,1,1,1,1,1,1,1,1"),
+    )
+    .unwrap();
     let out = run(&["--resume", ck.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(files(&o)["series.csv"] == before["series.csv"]);
@@ -95,8 +99,15 @@ fn a_resume_into_the_first_runs_folder_continues_its_output() {
     std::fs::write(o.join("series.csv"), &other).unwrap();
     let out = run(&["--resume", ck.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("columns are not this scene's"), "{}", stderr(&out));
-    assert_eq!(std::fs::read_to_string(o.join("series.csv")).unwrap(), other);
+    assert!(
+        stderr(&out).contains("columns are not this scene's"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(
+        std::fs::read_to_string(o.join("series.csv")).unwrap(),
+        other
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -159,14 +170,23 @@ fn a_run_continues_past_its_end_time_after_harmless_edits() {
     for (name, bytes) in &x {
         assert!(y[name] == *bytes, "{name} differs from the straight run");
     }
-    assert_eq!(read_summary(&o)["simulated_time"], 0.15);
+    let t = read_summary(&o)["simulated_time"].as_f64().unwrap();
+    assert!((t - 0.15).abs() < 1e-9, "{t}");
     // A physical edit (the stiffness) is refused, naming what may differ.
     let p = dir.join("scene.toml");
     let t = std::fs::read_to_string(&p).unwrap();
-    std::fs::write(&p, replace(&t, "youngs_modulus = 5.0e4", "youngs_modulus = 6.0e4")).unwrap();
+    std::fs::write(
+        &p,
+        replace(&t, "youngs_modulus = 5.0e4", "youngs_modulus = 6.0e4"),
+    )
+    .unwrap();
     let out = run_in(&dir, &a);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("checkpoint was written for scene"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("checkpoint was written for scene"),
+        "{}",
+        stderr(&out)
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -211,17 +231,32 @@ fn sigterm_stops_like_ctrl_c_and_leaves_a_checkpoint_to_resume_from() {
     assert_eq!(pvd_frames(&o).last().unwrap().0, t);
     let cks = checkpoints(&o);
     assert_eq!(cks.len(), 1, "{cks:?}");
-    assert!(cks[0].ends_with(&format!("_{t:.6}s.bin")), "{cks:?} vs t = {t}");
+    assert!(
+        cks[0].ends_with(&format!("_{t:.6}s.bin")),
+        "{cks:?} vs t = {t}"
+    );
     assert_no_temporaries(&o);
     // Resuming from it (to an end time a little later) continues the same folder.
     let p = jelly(&dir, &format!("{}", t + 0.01));
     assert!(p.exists());
     let ck = o.join(&cks[0]);
-    let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--resume", ck.to_str().unwrap()]);
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "scene.toml",
+            "--quiet",
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let (_, rows) = read_series(&o.join("series.csv"));
     let steps: Vec<f64> = rows.iter().map(|r| r[0]).collect();
-    assert!(steps.windows(2).all(|w| w[1] == w[0] + 1.0), "rows are continuous");
+    assert!(
+        steps.windows(2).all(|w| w[1] == w[0] + 1.0),
+        "rows are continuous"
+    );
     assert!((rows.last().unwrap()[1] - (t + 0.01)).abs() < 1e-9);
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -244,10 +279,16 @@ fn a_second_ctrl_c_leaves_whole_files_and_no_temporaries() {
         let o = dir.join("out");
         assert_no_temporaries(&o);
         let series = std::fs::read_to_string(o.join("series.csv")).unwrap();
-        assert!(series.ends_with('\n'), "round {round}: a partial series line");
+        assert!(
+            series.ends_with('\n'),
+            "round {round}: a partial series line"
+        );
         // The index names only frames that exist.
         for (_, f) in pvd_frames(&o) {
-            assert!(o.join(&f).exists(), "round {round}: {f} indexed but missing");
+            assert!(
+                o.join(&f).exists(),
+                "round {round}: {f} indexed but missing"
+            );
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -256,15 +297,29 @@ fn a_second_ctrl_c_leaves_whole_files_and_no_temporaries() {
 #[test]
 fn a_scene_too_big_for_the_ids_or_the_memory_is_refused_before_allocating() {
     let dir = scratch("too-big");
-    for (dx, needle) in [("0.0002", "more than the limit of 4294967295"), ("0.0006", "available")] {
+    // dx = 2 mm (a grid the scene check accepts), 20 or 6 particles per cell and axis:
+    // 2000³ = 8e9 particles (beyond u32), 600³ = 2.2e8 (about 71 GB).
+    for (ppc, needle) in [
+        ("20", "more than the limit of 4294967295"),
+        ("6", "available"),
+    ] {
         let p = jelly(&dir, "0.1");
         let t = std::fs::read_to_string(&p).unwrap();
-        std::fs::write(&p, replace(&t, "dx = 0.0208333333333333", &format!("dx = {dx}"))).unwrap();
+        let t = replace(&t, "dx = 0.0208333333333333", "dx = 0.002");
+        let t = replace(
+            &t,
+            "particles_per_cell = 2",
+            &format!("particles_per_cell = {ppc}"),
+        );
+        std::fs::write(&p, t).unwrap();
         let t0 = std::time::Instant::now();
         let out = run_in(&dir, &["run", "scene.toml", "--quiet"]);
         let e = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{e}");
-        assert!(e.contains("particles") && e.contains("memory estimate") && e.contains(needle), "{e}");
+        assert!(
+            e.contains("particles") && e.contains("memory estimate") && e.contains(needle),
+            "{e}"
+        );
         assert!(t0.elapsed().as_secs() < 20, "counted, not sampled");
         assert!(!dir.join("out").exists(), "nothing written");
     }

@@ -47,7 +47,14 @@ frame_every = 0.001
     }
 }
 
-fn fails_with_the_laws_message(name: &str, krate: &str, model: &str, solver: &str, sph: &str, needle: &str) {
+fn fails_with_the_laws_message(
+    name: &str,
+    krate: &str,
+    model: &str,
+    solver: &str,
+    sph: &str,
+    needle: &str,
+) {
     let dir = scratch(&format!("plugin-failure-{name}"));
     let text = scene(krate, model, solver).replace("[sph]\n", &format!("[sph]\n{sph}"));
     std::fs::write(dir.join("scene.toml"), text).unwrap();

@@ -12,7 +12,8 @@ const LIB: &str = "libdeform_law.so";
 /// `dir/here/LIB` is the Knowles plugin, `dir/elsewhere/LIB` a broken fixture
 /// (descriptor ABI 2.0), which `dlopen` would find first by searching.
 fn two_libraries(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("deform-plugin-paths-{name}-{}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("deform-plugin-paths-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     for d in ["here", "elsewhere"] {
         std::fs::create_dir_all(dir.join(d)).unwrap();
@@ -40,12 +41,26 @@ fn a_bare_plugin_name_is_the_file_in_the_current_directory_not_a_search() {
     let curves = deform(
         &dir,
         &[
-            "curves", "--plugin", LIB, "--material", "knowles", "--param", "mu=100",
-            "--param", "kappa=1000", "--mode", "uniaxial", "--stretch", "0.8:1.2:0.1",
+            "curves",
+            "--plugin",
+            LIB,
+            "--material",
+            "knowles",
+            "--param",
+            "mu=100",
+            "--param",
+            "kappa=1000",
+            "--mode",
+            "uniaxial",
+            "--stretch",
+            "0.8:1.2:0.1",
         ],
     );
     let e = String::from_utf8_lossy(&curves.stderr);
-    assert!(curves.status.success(), "curves --plugin loaded another library: {e}");
+    assert!(
+        curves.status.success(),
+        "curves --plugin loaded another library: {e}"
+    );
     assert!(String::from_utf8_lossy(&curves.stdout).starts_with("stretch,knowles\n"));
 
     // A scene in the current directory, given as `scene.toml`: its folder is "".
@@ -67,6 +82,9 @@ fn a_bare_plugin_name_is_the_file_in_the_current_directory_not_a_search() {
     std::fs::write(dir.join("here/scene.toml"), scene).unwrap();
     let check = deform(&dir, &["check", "scene.toml"]);
     let e = String::from_utf8_lossy(&check.stderr);
-    assert!(check.status.success(), "deform check loaded another library: {e}");
+    assert!(
+        check.status.success(),
+        "deform check loaded another library: {e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

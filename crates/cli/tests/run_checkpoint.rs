@@ -195,7 +195,11 @@ fn resume_refuses_a_checkpoint_of_another_scene() {
     // be accepted: `nothing_lost.rs`).
     let p = jelly(&dir, "0.05", "");
     let t = std::fs::read_to_string(&p).unwrap();
-    std::fs::write(&p, replace(&t, "youngs_modulus = 5.0e4", "youngs_modulus = 6.0e4")).unwrap();
+    std::fs::write(
+        &p,
+        replace(&t, "youngs_modulus = 5.0e4", "youngs_modulus = 6.0e4"),
+    )
+    .unwrap();
     let out = run_in(
         &dir,
         &[

@@ -10,8 +10,8 @@ use std::sync::Arc;
 use deform_core::solver::{FrameData, Solver};
 use deform_mpm::checkpoint::fnv1a;
 use deform_mpm::{
-    Body, Boundary, Collider, Keyframe, MaterialGroup, Motion, MpmParams, MpmSolver, Pose,
-    Shape, Volume,
+    Body, Boundary, Collider, Keyframe, MaterialGroup, Motion, MpmParams, MpmSolver, Pose, Shape,
+    Volume,
 };
 
 /// A small cube with three colliders (static rotated half-space, a moving box, a
@@ -41,7 +41,13 @@ fn solver() -> MpmSolver<f64> {
         motion: Motion::Static {
             pose: Pose::new([0.0, 0.2, 0.0], [0.99, 0.1, 0.0, 0.05]),
         },
-        ..Collider::new_static("ground", Shape::HalfSpace { normal: [0.0, 1.0, 0.0] }, [0.0; 3])
+        ..Collider::new_static(
+            "ground",
+            Shape::HalfSpace {
+                normal: [0.0, 1.0, 0.0],
+            },
+            [0.0; 3],
+        )
     };
     let pusher = Collider {
         motion: Motion::Constant {
@@ -50,7 +56,13 @@ fn solver() -> MpmSolver<f64> {
             angular_velocity: [0.0, 0.0, 0.5],
         },
         boundary: Boundary::Slip,
-        ..Collider::new_static("pusher", Shape::Box { half_extents: [0.05; 3] }, [0.0; 3])
+        ..Collider::new_static(
+            "pusher",
+            Shape::Box {
+                half_extents: [0.05; 3],
+            },
+            [0.0; 3],
+        )
     };
     let key = |time: f64, x: f64| Keyframe {
         time,
@@ -70,8 +82,14 @@ fn solver() -> MpmSolver<f64> {
         law: Arc::clone(&law),
         density: 1000.0,
     }];
-    let mut s = MpmSolver::new(params, materials, vec![body], vec![ground, pusher, ball], vec![])
-        .unwrap();
+    let mut s = MpmSolver::new(
+        params,
+        materials,
+        vec![body],
+        vec![ground, pusher, ball],
+        vec![],
+    )
+    .unwrap();
     for _ in 0..3 {
         let dt = s.stable_dt();
         s.step(dt).unwrap();
@@ -120,11 +138,17 @@ fn try_restore(bytes: &[u8], s: &mut MpmSolver<f64>, step: bool) -> Result<(), S
     }));
     match r {
         Ok(Err(e)) => {
-            assert!(frame(s) == before, "a failed restore changed the solver: {e}");
+            assert!(
+                frame(s) == before,
+                "a failed restore changed the solver: {e}"
+            );
             Err(e)
         }
         Ok(Ok(())) => Ok(()),
-        Err(_) => panic!("restore of {} bytes (or the step after it) panicked", bytes.len()),
+        Err(_) => panic!(
+            "restore of {} bytes (or the step after it) panicked",
+            bytes.len()
+        ),
     }
 }
 
@@ -157,7 +181,10 @@ fn crafted_colliders_and_particles_are_errors_not_panics() {
     z.extend_from_slice(&0u64.to_le_bytes());
     z.extend_from_slice(&good[ball + 9 + 3 * 64..]);
     let e = try_restore(&redigest(z), &mut fresh, true).unwrap_err();
-    assert!(e.contains("ball") && e.contains("at least one keyframe"), "{e}");
+    assert!(
+        e.contains("ball") && e.contains("at least one keyframe"),
+        "{e}"
+    );
     // Unsorted keyframes: the second at t = 2 s.
     let mut u = good.clone();
     u[ball + 9 + 64..ball + 9 + 72].copy_from_slice(&2.0f64.to_le_bytes());
@@ -207,10 +234,16 @@ fn every_bit_flip_and_truncation_is_an_error_or_a_valid_state() {
     }
     // Flips of low mantissa bits give valid states; flips in tags, counts, ids and
     // exponents are refused.
-    assert!(accepted > 0 && refused > 0, "{accepted} accepted, {refused} refused");
+    assert!(
+        accepted > 0 && refused > 0,
+        "{accepted} accepted, {refused} refused"
+    );
     for len in 0..good.len() {
         let cut = good[..len].to_vec();
-        assert!(try_restore(&cut, &mut fresh, false).is_err(), "truncated to {len} bytes");
+        assert!(
+            try_restore(&cut, &mut fresh, false).is_err(),
+            "truncated to {len} bytes"
+        );
         if len > 8 {
             assert!(try_restore(&redigest(cut), &mut fresh, false).is_err());
         }

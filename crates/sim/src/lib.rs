@@ -158,7 +158,11 @@ impl Simulation {
             TimeStep::Fixed(dt) => StepSize::Fixed(dt),
             TimeStep::Auto => StepSize::Stable,
         };
-        Ok(Self::from_solver(solver, scene.physics_hash.clone(), step_size))
+        Ok(Self::from_solver(
+            solver,
+            scene.physics_hash.clone(),
+            step_size,
+        ))
     }
 
     /// Wraps an existing solver. `scene_hash` identifies the setup in checkpoints

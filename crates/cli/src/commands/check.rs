@@ -41,7 +41,9 @@ pub fn mpm_size(scene: &Scene) -> Option<(u64, f64)> {
         ));
         let (lo, hi) = b.shape.bounding_box().unwrap_or(([0.0; 3], [0.0; 3]));
         // Active 4³-node blocks around the body's box (one block of margin).
-        nodes += (0..3).map(|d| (hi[d] - lo[d]) / m.dx + 8.0).product::<f64>();
+        nodes += (0..3)
+            .map(|d| (hi[d] - lo[d]) / m.dx + 8.0)
+            .product::<f64>();
     }
     let scale = if scene.simulation.precision == Precision::F64 {
         1.0

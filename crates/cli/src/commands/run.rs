@@ -102,7 +102,11 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             driver::first_step(solver.as_ref(), &scene),
             solver.time(),
         )
-        .map_err(|e| CliError::input(format!("{e}; pass --out DIR to write the resumed run elsewhere, or --force to replace it")))?
+        .map_err(|e| {
+            CliError::input(format!(
+                "{e}; pass --out DIR to write the resumed run elsewhere, or --force to replace it"
+            ))
+        })?
     } else {
         let earlier = RunOutput::existing(&dir);
         if !earlier.is_empty() && !args.force {

@@ -137,8 +137,9 @@ impl RunOutput {
         std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
         let index = dir.join("frames.pvd");
         let mut pvd = match std::fs::read_to_string(&index) {
-            Ok(text) => PvdIndex::parse(&text)
-                .ok_or_else(|| OutputError::foreign(&index, "not a frame index written by deform"))?,
+            Ok(text) => PvdIndex::parse(&text).ok_or_else(|| {
+                OutputError::foreign(&index, "not a frame index written by deform")
+            })?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => PvdIndex::default(),
             Err(e) => return Err(OutputError::io(&index, e)),
         };

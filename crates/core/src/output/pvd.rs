@@ -41,7 +41,10 @@ impl PvdIndex {
             Some(line[at..at + len].to_string())
         };
         let mut entries = Vec::new();
-        for line in xml.lines().filter(|l| l.trim_start().starts_with("<DataSet")) {
+        for line in xml
+            .lines()
+            .filter(|l| l.trim_start().starts_with("<DataSet"))
+        {
             let time: f64 = attr(line, "timestep")?.parse().ok()?;
             entries.push((time, attr(line, "file")?));
         }
@@ -56,7 +59,11 @@ impl PvdIndex {
     /// Keeps the frames at times ≤ `time` (s) and returns the file names of the others.
     pub fn truncate_after(&mut self, time: f64) -> Vec<String> {
         let keep = self.entries.iter().take_while(|e| e.0 <= time).count();
-        self.entries.split_off(keep).into_iter().map(|e| e.1).collect()
+        self.entries
+            .split_off(keep)
+            .into_iter()
+            .map(|e| e.1)
+            .collect()
     }
 
     /// The XML text.

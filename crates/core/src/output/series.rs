@@ -96,7 +96,9 @@ impl SeriesWriter {
         let head = header(extra_columns);
         let text = match std::fs::read_to_string(path) {
             Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Self::create(path, extra_columns),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Self::create(path, extra_columns)
+            }
             Err(e) => return Err(OutputError::io(path, e)),
         };
         if !text.starts_with(&head) {
@@ -111,7 +113,12 @@ impl SeriesWriter {
             match step {
                 Some(s) if s <= last_step && line.ends_with('\n') => kept.push_str(line),
                 Some(_) => break,
-                None => return Err(OutputError::foreign(path, "a row does not start with a step number")),
+                None => {
+                    return Err(OutputError::foreign(
+                        path,
+                        "a row does not start with a step number",
+                    ))
+                }
             }
         }
         if kept.len() != text.len() {

@@ -904,7 +904,11 @@ impl Material<f32> for PluginMaterial {
                     volume_ratio: s.volume_ratio as f64,
                 }));
                 let flowed = Material::<f64>::plastic_return_batch(self, a, s64);
-                for ((f, s), (a, b)) in fe.iter_mut().zip(state.iter_mut()).zip(a.iter().zip(s64.iter())) {
+                for ((f, s), (a, b)) in fe
+                    .iter_mut()
+                    .zip(state.iter_mut())
+                    .zip(a.iter().zip(s64.iter()))
+                {
                     *f = a.map(|v| v as f32);
                     s.plastic_strain = b.plastic_strain as f32;
                     s.volume_ratio = b.volume_ratio as f32;
@@ -1065,7 +1069,9 @@ mod tests {
         let ctx = Err2 {
             plugin: "libbad.so".into(),
         };
-        let e = PluginLibrary::read_info(&ctx, d.get()).unwrap_err().to_string();
+        let e = PluginLibrary::read_info(&ctx, d.get())
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("libbad.so") && e.contains("default of parameter `mu`"),
             "{e}"

@@ -633,12 +633,21 @@ fn physics_hash_ignores_harmless_edits_only() {
         GOOD.replace("end_time = 0.3", "end_time = 0.9  # longer"),
         GOOD.replace("[mpm]", "# a comment\n\n[mpm]"),
         GOOD.replace("dt = 1e-4", "dt = 0.0001\nthreads = 3"),
-        GOOD.replace("frame_every = 0.01", "frame_every = 0.02\ndir = \"elsewhere\""),
-        GOOD.replace("stiffness = 1e5\ndensity = 1000", "density = 1000\nstiffness = 100000.0"),
+        GOOD.replace(
+            "frame_every = 0.01",
+            "frame_every = 0.02\ndir = \"elsewhere\"",
+        ),
+        GOOD.replace(
+            "stiffness = 1e5\ndensity = 1000",
+            "density = 1000\nstiffness = 100000.0",
+        ),
     ];
     for t in &harmless {
         assert_eq!(h(t), base, "{t}");
-        assert_ne!(Scene::parse(t, "s.toml").unwrap().hash, Scene::parse(GOOD, "s.toml").unwrap().hash);
+        assert_ne!(
+            Scene::parse(t, "s.toml").unwrap().hash,
+            Scene::parse(GOOD, "s.toml").unwrap().hash
+        );
     }
     let physical = [
         GOOD.replace("stiffness = 1e5", "stiffness = 2e5"),
