@@ -112,11 +112,12 @@ fn split_message(s: &Split, radius: f64) -> String {
 }
 
 /// Checkpoint file header: the format of `deform_sim::Simulation::save_checkpoint`
-/// (magic, version, scene hash), followed by the solver's state.
+/// (magic, version, the scene's physics hash), followed by the solver's state.
+/// (Version 1 held the hash of the scene text.)
 const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
-const CHECKPOINT_VERSION: u32 = 1;
+const CHECKPOINT_VERSION: u32 = 2;
 
-/// Writes `solver`'s checkpoint to `path` (through `path.tmp` and a rename).
+/// Writes `solver`'s checkpoint to `path` (atomically: `deform_core::output::write_atomic`).
 pub fn write_checkpoint(
     solver: &dyn Solver,
     scene: &Scene,
@@ -125,16 +126,19 @@ pub fn write_checkpoint(
     let mut out = Vec::new();
     out.extend_from_slice(&CHECKPOINT_MAGIC);
     out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
-    out.extend_from_slice(&(scene.hash.len() as u32).to_le_bytes());
-    out.extend_from_slice(scene.hash.as_bytes());
+    out.extend_from_slice(&(scene.physics_hash.len() as u32).to_le_bytes());
+    out.extend_from_slice(scene.physics_hash.as_bytes());
     if !solver.save_state(&mut out) {
         return Err("this solver cannot write checkpoints".into());
     }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    std::fs::write(&tmp, &out)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| format!("{}: {e}", path.display()))
+    deform_core::output::write_atomic(path, &out).map_err(|e| e.to_string())
+}
+
+/// The checkpoint file of step `step` at time `t` (s): `checkpoint_<step>_<t>s.bin`,
+/// the step zero-padded to 9 digits (names sort by step and never repeat within a run,
+/// however small the interval), t with 6 decimals.
+pub fn checkpoint_name(step: u64, t: f64) -> String {
+    format!("checkpoint_{step:09}_{t:.6}s.bin")
 }
 
 /// Restores a checkpoint written by [`write_checkpoint`] (or deform-sim) for `scene`.
@@ -154,17 +158,29 @@ pub fn restore_checkpoint(
     }
     let n = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
     let hash = bytes.get(16..16 + n).ok_or("truncated checkpoint header")?;
-    if hash != scene.hash.as_bytes() {
+    if hash != scene.physics_hash.as_bytes() {
         return Err(format!(
-            "checkpoint was written for scene {}, not this one ({})",
+            "checkpoint was written for scene {}, not this one ({}): a material, body, collider, probe or solver setting differs (comments, end_time, threads and [output] may change)",
             String::from_utf8_lossy(hash),
-            scene.hash
+            scene.physics_hash
         ));
     }
     solver.restore_state(&bytes[16 + n..])
 }
 
-/// Runs `solver` to the scene's end time, writing into `out`.
+/// The number of steps `solver` has taken (those before a restored checkpoint too):
+/// series rows of this run are numbered from it.
+pub fn first_step(solver: &dyn Solver, scene: &Scene) -> u64 {
+    let sim = &scene.simulation;
+    solver.step_count().unwrap_or(match sim.dt {
+        TimeStep::Fixed(dt) if !sim.realtime => (solver.time() / dt).round() as u64,
+        _ => 0,
+    })
+}
+
+/// Runs `solver` to the scene's end time, writing into `out`. An output continued
+/// from an earlier run (`RunOutput::resume`, frames already indexed) gets no frame
+/// at the start time: its next frame is the one the uninterrupted run wrote next.
 pub fn run(
     solver: &mut dyn Solver,
     scene: &Scene,
@@ -191,10 +207,7 @@ pub fn run(
     // Steps of this run; rows are numbered from the solver's own count so a resumed
     // run writes the same rows as one that never stopped.
     let mut steps: u64 = 0;
-    let step0 = solver.step_count().unwrap_or(match sim.dt {
-        TimeStep::Fixed(dt) if !sim.realtime => (solver.time() / dt).round() as u64,
-        _ => 0,
-    });
+    let step0 = first_step(solver, scene);
     // Fixed dt: exactly n = round(end_time / dt) steps of dt (no shortened last step,
     // so the discrete answers of `docs/reference-cases.md` hold).
     // (A resumed run counts the steps already taken; real-time mode picks dt itself.)
@@ -211,7 +224,9 @@ pub fn run(
         .map(|e| ((solver.time() / e).floor() + 1.0) * e);
 
     solver.frame(&mut frame);
-    out.write_frame(solver.time(), &frame)?;
+    if out.frames() == 0 {
+        out.write_frame(solver.time(), &frame)?;
+    }
     let mut watch = info
         .fracture_watch
         .as_ref()
@@ -225,6 +240,7 @@ pub fn run(
         frames_due += 1;
     }
     let mut last_frame_step = 0;
+    let mut last_checkpoint_step = None;
     let mut stop = StopReason::Completed;
     let mut error = None;
     // Simulated time of the last good state (before a failed step).
@@ -266,10 +282,11 @@ pub fn run(
         let t = solver.time();
         if let (Some(due), Some(every)) = (next_checkpoint, info.checkpoint_every) {
             if t >= due * (1.0 - 1e-12) {
-                let path = info.checkpoint_dir.join(format!("checkpoint_{t:.6}s.bin"));
+                let path = info.checkpoint_dir.join(checkpoint_name(step0 + steps, t));
                 if let Err(e) = write_checkpoint(&*solver, scene, &path) {
                     progress.println(&format!("checkpoint not written: {e}"));
                 }
+                last_checkpoint_step = Some(steps);
                 next_checkpoint = Some(((t / every).floor() + 1.0) * every);
             }
         }
@@ -343,6 +360,19 @@ pub fn run(
                     stop = StopReason::NumericalFracture;
                 }
             }
+        }
+    }
+    // An interrupted run (Ctrl-C, SIGTERM) that writes checkpoints leaves one of the
+    // state it stopped in, to resume from.
+    if stop == StopReason::Interrupted
+        && info.checkpoint_every.is_some()
+        && last_checkpoint_step != Some(steps)
+    {
+        let path = info
+            .checkpoint_dir
+            .join(checkpoint_name(step0 + steps, solver.time()));
+        if let Err(e) = write_checkpoint(&*solver, scene, &path) {
+            progress.println(&format!("checkpoint not written: {e}"));
         }
     }
     progress.finish();

@@ -96,8 +96,9 @@ pub enum SimError {
 
 /// First bytes of a checkpoint file.
 pub const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
-/// Checkpoint file format version.
-pub const CHECKPOINT_VERSION: u32 = 1;
+/// Checkpoint file format version (2: the header holds the scene's physics hash,
+/// `Scene::physics_hash`, so harmless edits keep checkpoints valid).
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 /// How `step()` chooses dt.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -157,7 +158,11 @@ impl Simulation {
             TimeStep::Fixed(dt) => StepSize::Fixed(dt),
             TimeStep::Auto => StepSize::Stable,
         };
-        Ok(Self::from_solver(solver, scene.hash.clone(), step_size))
+        Ok(Self::from_solver(
+            solver,
+            scene.physics_hash.clone(),
+            step_size,
+        ))
     }
 
     /// Wraps an existing solver. `scene_hash` identifies the setup in checkpoints
@@ -413,17 +418,21 @@ impl Simulation {
         out
     }
 
-    /// Writes a checkpoint file (written to `path.tmp` and renamed, so a crash never
-    /// leaves a half-written checkpoint under `path`).
+    /// Writes a checkpoint file atomically (`deform_core::output::write_atomic`: a
+    /// temporary name unique to the process and the call, then a rename), so a crash
+    /// never leaves a half-written checkpoint under `path` and two writers never share
+    /// a temporary file.
     pub fn save_checkpoint(&self, path: &Path) -> Result<(), SimError> {
-        let io = |error| SimError::Io {
-            path: path.display().to_string(),
-            error,
-        };
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        std::fs::write(&tmp, self.checkpoint_bytes()).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        use deform_core::output::OutputError;
+        deform_core::output::write_atomic(path, &self.checkpoint_bytes()).map_err(|e| {
+            SimError::Io {
+                path: path.display().to_string(),
+                error: match e {
+                    OutputError::Io { error, .. } => error,
+                    other => std::io::Error::other(other.to_string()),
+                },
+            }
+        })
     }
 
     /// Restores from checkpoint bytes written for the same scene.
