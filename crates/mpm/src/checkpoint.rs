@@ -185,6 +185,10 @@ fn write_params(w: &mut W<'_>, p: &MpmParams) {
     w.f64(p.wall_friction);
     w.u64(p.sort_every as u64);
     w.u8(p.particle_pushout as u8);
+    // Written only when not the default, so grid-contact checkpoints keep their bytes.
+    if p.tool_contact != crate::params::ToolContact::Grid {
+        w.u8(p.tool_contact as u8);
+    }
 }
 
 fn write_motion(w: &mut W<'_>, m: &Motion) {
@@ -456,7 +460,7 @@ impl<T: Real> MpmSolver<T> {
         write_params(&mut W(&mut mine), &self.params);
         if pbytes != mine.as_slice() {
             return Err(mismatch(
-                "solver parameters (domain, dx, kernel, transfer, gravity, cfl, walls, sort_every, particle_pushout)",
+                "solver parameters (domain, dx, kernel, transfer, gravity, cfl, walls, sort_every, particle_pushout, tool_contact)",
                 format!("digest {:016x}", fnv1a(pbytes)),
                 format!("digest {:016x}", fnv1a(&mine)),
             ));

@@ -90,6 +90,23 @@ impl BlockMap {
         }
     }
 
+    /// The id of `key`, if present.
+    #[inline]
+    fn find(&self, key: u64) -> Option<u32> {
+        if self.keys.is_empty() {
+            return None;
+        }
+        let mask = self.keys.len() - 1;
+        let mut s = self.slot(key);
+        while self.stamps[s] == self.stamp {
+            if self.keys[s] == key {
+                return Some(self.vals[s]);
+            }
+            s = (s + 1) & mask;
+        }
+        None
+    }
+
     /// The id of `key`, inserting `next` if absent. Returns (id, inserted).
     #[inline]
     fn get_or_insert(&mut self, key: u64, next: u32) -> (u32, bool) {
@@ -146,6 +163,15 @@ pub(crate) struct Grid<T> {
 }
 
 impl<T: Real> Grid<T> {
+    /// Index into `nodes` of the node with global index `gi`, if its block is allocated.
+    #[inline]
+    pub fn node_index(&self, gi: [i32; 3]) -> Option<usize> {
+        let b = std::array::from_fn(|d| gi[d].div_euclid(BLOCK));
+        let l = std::array::from_fn::<usize, 3, _>(|d| gi[d].rem_euclid(BLOCK) as usize);
+        let id = self.map.find(pack(b))? as usize;
+        Some(id * BLOCK_NODES + l[0] * 16 + l[1] * 4 + l[2])
+    }
+
     /// Number of allocated blocks (with particles or in their neighbourhoods).
     pub fn block_count(&self) -> usize {
         self.coords.len()

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use crate::grid::{Grid, Node, BLOCK, BLOCK_NODES};
 use crate::p2g::Ctx;
 use crate::params::Wall;
+use crate::particle_contact::{node_friction, NodeTouch};
 
 /// Wall description in node indices.
 #[derive(Clone, Copy, Debug)]
@@ -27,13 +28,16 @@ pub(crate) struct Walls {
 pub(crate) type Partial = [f64; 6];
 
 /// Updates every node; writes the velocity into the momentum slots (and Δv into `aux`
-/// for FLIP). `partials` gets `(colliders.len() + 1)` entries per block.
+/// for FLIP). `partials` gets `(colliders.len() + 1)` entries per block. With
+/// `touches` (one per node, particle contact) the colliders act only through the
+/// friction of `particle_contact.rs` at the nodes touched; empty: grid projection.
 pub(crate) fn grid_update<T: Real>(
     grid: &mut Grid<T>,
     ctx: &Ctx<T>,
     gravity: &Vec3<T>,
     walls: &Walls,
     colliders: &[ColliderState],
+    touches: &[NodeTouch],
     domain_min: [f64; 3],
     dx: f64,
     partials: &mut Vec<Partial>,
@@ -45,8 +49,10 @@ pub(crate) fn grid_update<T: Real>(
     let coords = &grid.coords;
     let job =
         |b: usize, nodes: &mut [Node<T>], aux: Option<&mut [Node<T>]>, part: &mut [Partial]| {
+            let touches = touches.get(b * BLOCK_NODES..(b + 1) * BLOCK_NODES);
             update_block(
-                coords[b], nodes, aux, part, ctx, gravity, walls, colliders, domain_min, dx,
+                coords[b], nodes, aux, part, ctx, gravity, walls, colliders, touches, domain_min,
+                dx,
             );
         };
     if grid.aux.is_empty() {
@@ -75,6 +81,7 @@ fn update_block<T: Real>(
     gravity: &Vec3<T>,
     walls: &Walls,
     colliders: &[ColliderState],
+    touches: Option<&[NodeTouch]>,
     domain_min: [f64; 3],
     dx: f64,
 ) {
@@ -111,7 +118,26 @@ fn update_block<T: Real>(
                 add(&mut part[nc], &f, &x.cross(&f));
             }
         }
+        if let Some(t) = touches {
+            // Particle contact: friction only, at nodes that carry a normal impulse.
+            let t = &t[l];
+            if t.weight > 0.0 {
+                let ci = t.collider as usize;
+                let c = &colliders[ci];
+                let x = xi();
+                let vf = v.map(|c| c.to_f64());
+                let dv = node_friction(t, c, &x, m.to_f64(), &vf);
+                if dv != Vector3::zeros() {
+                    let f = dv * (m.to_f64() * inv_dt);
+                    add(&mut part[ci], &f, &(x - c.reference).cross(&f));
+                    v = (vf + dv).map(T::lit);
+                }
+            }
+        }
         for (ci, c) in colliders.iter().enumerate() {
+            if touches.is_some() {
+                break;
+            }
             let x = xi();
             if let Some(contact) = c.contact(&x) {
                 let vf = v.map(|c| c.to_f64());

@@ -42,6 +42,19 @@ pub enum Wall {
     Separate,
 }
 
+/// How the colliders act on the material.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ToolContact {
+    /// Every grid node inside a collider gets its velocity projected (`grid_update.rs`),
+    /// plus the push-out of particles from moving colliders (`pushout.rs`).
+    #[default]
+    Grid,
+    /// Contact per particle: a normal impulse for every particle inside a collider and
+    /// Coulomb friction bounded by μ times that impulse (`particle_contact.rs`); grid
+    /// nodes do not see the colliders.
+    Particle,
+}
+
 /// Solver parameters. All lengths in m, times in s.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MpmParams {
@@ -81,6 +94,10 @@ pub struct MpmParams {
     /// impulse goes into that collider's wrench. Default true. Static colliders keep
     /// the grid condition only.
     pub particle_pushout: bool,
+    /// How colliders act: on grid nodes (default) or per particle with a friction
+    /// cone ([`ToolContact`]). With `Particle` the push-out acts only on particles more
+    /// than dx / 4 inside a moving collider (a safety net).
+    pub tool_contact: ToolContact,
 }
 
 impl MpmParams {
@@ -102,6 +119,7 @@ impl MpmParams {
             threads: None,
             sort_every: 8,
             particle_pushout: true,
+            tool_contact: ToolContact::Grid,
         }
     }
 

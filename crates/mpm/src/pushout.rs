@@ -30,13 +30,15 @@ const CHUNK: usize = 2048;
 /// Pushes particles out of the moving colliders (motion not `Static`; `states` are
 /// the colliders evaluated at the end of the step); adds the impulses to
 /// `wrenches[i]` (force N, torque N m about the collider's reference point, exerted
-/// on the material). `partials` is scratch. Returns the number of particles moved.
+/// on the material). Only particles deeper than `depth` (m, ≥ 0) are moved.
+/// `partials` is scratch. Returns the number of particles moved.
 pub(crate) fn push_out<T: Real>(
     parts: &mut Particles<T>,
     defs: &[Collider],
     colliders: &[ColliderState],
     dt: f64,
     dx: f64,
+    depth: f64,
     partials: &mut Vec<[f64; 6]>,
     wrenches: &mut [Wrench],
 ) -> usize {
@@ -71,7 +73,7 @@ pub(crate) fn push_out<T: Real>(
                     }
                     let mut xf = x.map(|q| q.to_f64());
                     let (mut phi, mut normal) = c.signed_distance(&xf);
-                    if phi >= 0.0 {
+                    if phi >= -depth {
                         continue;
                     }
                     let contact_normal = normal;

@@ -24,7 +24,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::{
     Body, Boundary, Collider, Kernel, MaterialGroup, MpmError, MpmParams, MpmSolver, Probe,
-    Transfer, Volume, Wall,
+    ToolContact, Transfer, Volume, Wall,
 };
 
 /// Why a scene could not become an MPM solver.
@@ -78,6 +78,10 @@ pub fn params(scene: &Scene) -> Result<MpmParams, SceneBuildError> {
     };
     p.wall_thickness = m.wall_thickness;
     p.particle_pushout = m.particle_pushout;
+    p.tool_contact = match m.tool_contact {
+        scene::ToolContact::Grid => ToolContact::Grid,
+        scene::ToolContact::Particle => ToolContact::Particle,
+    };
     p.gravity = scene.simulation.gravity;
     p.cfl = scene.simulation.cfl;
     // Threads: the caller's rayon pool (`install`) decides.

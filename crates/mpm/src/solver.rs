@@ -15,7 +15,7 @@ use crate::grid::{Grid, LOCAL_NODES};
 use crate::grid_update::{grid_update, Partial, Walls};
 use crate::kernel::{Cubic, Quadratic, Stencil};
 use crate::p2g::{p2g, Ctx};
-use crate::params::{Body, Kernel, MaterialGroup, MpmParams, Probe, Transfer, Volume};
+use crate::params::{Body, Kernel, MaterialGroup, MpmParams, Probe, ToolContact, Transfer, Volume};
 use crate::particles::Particles;
 use crate::plastic::plastic_pass;
 
@@ -59,6 +59,14 @@ pub struct MpmSolver<T: Real> {
     timings: PhaseTimes,
     /// Scratch of the particle push-out (`pushout.rs`).
     pub(crate) pushout_partials: Vec<[f64; 6]>,
+    /// Per-particle normal contacts of the current step (`particle_contact.rs`).
+    pub(crate) touch: Vec<crate::particle_contact::Touch>,
+    /// The normal impulses of `particle_contact.rs` per collider, this step.
+    pub(crate) contact_wrenches: Vec<Wrench>,
+    /// Per-node normal impulses of the current step (`particle_contact.rs`).
+    pub(crate) node_touch: Vec<crate::particle_contact::NodeTouch>,
+    /// κ M per material for `particle_contact.rs` (M = ρ c₀², the P-wave modulus), Pa.
+    pub(crate) contact_stiffness: Vec<f64>,
 }
 
 /// Cumulative wall-clock seconds spent in each phase of the step since construction
@@ -322,6 +330,11 @@ impl<T: Real> MpmSolver<T> {
             .map(|v| v.norm().to_f64())
             .fold(0.0, f64::max);
         let nc = colliders.len();
+        let contact_stiffness = materials
+            .iter()
+            .zip(&c_rest)
+            .map(|(m, c)| crate::particle_contact::KAPPA * m.density * c * c)
+            .collect();
         Ok(Self {
             params,
             materials,
@@ -347,6 +360,10 @@ impl<T: Real> MpmSolver<T> {
             pool,
             timings: PhaseTimes::default(),
             pushout_partials: Vec::new(),
+            touch: Vec::new(),
+            contact_wrenches: Vec::new(),
+            contact_stiffness,
+            node_touch: Vec::new(),
         })
     }
 
@@ -477,12 +494,40 @@ impl<T: Real> MpmSolver<T> {
             }
         }
         self.timings.bin += lap();
-        p2g::<T, K, AUX>(&mut self.grid, &self.parts, &self.materials, &ctx);
-        self.timings.p2g += lap();
         let t_end = self.time + dt;
         self.collider_states.clear();
         self.collider_states
             .extend(self.colliders.iter().map(|c| c.state(t_end)));
+        let particle_contact = p.tool_contact == ToolContact::Particle;
+        self.contact_wrenches.clear();
+        self.contact_wrenches
+            .resize(self.colliders.len(), Wrench::default());
+        if particle_contact {
+            crate::particle_contact::normal_pass(
+                &mut self.parts,
+                &self.collider_states,
+                dt,
+                p.dx,
+                &self.contact_stiffness,
+                &mut self.touch,
+                &mut self.pushout_partials,
+                &mut self.contact_wrenches,
+            );
+        }
+        p2g::<T, K, AUX>(&mut self.grid, &self.parts, &self.materials, &ctx);
+        if particle_contact {
+            crate::particle_contact::scatter::<T, K>(
+                &self.grid,
+                &self.parts,
+                &self.touch,
+                &origin,
+                ctx.inv_dx,
+                &mut self.node_touch,
+            );
+        } else {
+            self.node_touch.clear();
+        }
+        self.timings.p2g += lap();
         let walls = Walls {
             kind: p.wall,
             t: p.wall_nodes(),
@@ -496,6 +541,7 @@ impl<T: Real> MpmSolver<T> {
             &gravity,
             &walls,
             &self.collider_states,
+            &self.node_touch,
             p.domain_min,
             p.dx,
             &mut self.partials,
@@ -528,6 +574,15 @@ impl<T: Real> MpmSolver<T> {
             hi: Vec3::from(p.domain_max).map(T::lit),
         };
         let res = g2p::<T, K, AUX>(&self.grid, &mut self.parts, &setup);
+        if particle_contact {
+            // The normal impulses (before P2G) join the friction (grid update).
+            for (w, c) in self.wrenches.iter_mut().zip(&self.contact_wrenches) {
+                for d in 0..3 {
+                    w.force[d] += c.force[d];
+                    w.torque[d] += c.torque[d];
+                }
+            }
+        }
         if p.particle_pushout {
             crate::pushout::push_out(
                 &mut self.parts,
@@ -535,6 +590,7 @@ impl<T: Real> MpmSolver<T> {
                 &self.collider_states,
                 dt,
                 p.dx,
+                if particle_contact { 0.25 * p.dx } else { 0.0 },
                 &mut self.pushout_partials,
                 &mut self.wrenches,
             );

@@ -150,6 +150,19 @@ pub struct MpmSettings {
     /// the tool (`docs/validation.md`, compression case); `false` keeps the grid
     /// contact alone, which keeps the volume measure.
     pub particle_pushout: bool,
+    /// How colliders act on the material (`tool_contact`, default grid).
+    pub tool_contact: ToolContact,
+}
+
+/// How colliders act on the material (`[mpm] tool_contact = "…"`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ToolContact {
+    /// Velocity projection at the grid nodes inside a collider (and the push-out).
+    #[default]
+    Grid,
+    /// Per particle: normal impulse and a Coulomb friction cone.
+    Particle,
 }
 
 /// The domain walls' condition (`wall = "…"`).

@@ -9,7 +9,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::sph::SphSection;
-use super::{Boundary, Field, Kernel, Precision, SolverKind, Transfer, Wall};
+use super::{Boundary, Field, Kernel, Precision, SolverKind, ToolContact, Transfer, Wall};
 use crate::material::ParamValue;
 
 pub(crate) type S<T> = Spanned<T>;
@@ -92,6 +92,7 @@ pub(crate) struct RawMpm {
     pub wall: Option<S<Wall>>,
     pub wall_thickness: Option<S<f64>>,
     pub particle_pushout: Option<S<bool>>,
+    pub tool_contact: Option<S<ToolContact>>,
 }
 
 /// `[[material]]`: fixed keys plus the law's parameters flattened into the same table
