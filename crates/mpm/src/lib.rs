@@ -66,8 +66,8 @@ mod tools;
 pub use checkpoint::CheckpointError;
 pub use deform_core::collider::{Boundary, Collider, Keyframe, Motion, Pose, Shape};
 pub use error::MpmError;
-pub use params::{Body, Kernel, MaterialGroup, MpmParams, Probe, ToolContact, Transfer, Volume,
-    Wall,
+pub use params::{
+    Body, Kernel, MaterialGroup, MpmParams, Probe, ToolContact, Transfer, Volume, Wall,
 };
 pub use particles::Particles;
 pub use solver::{MpmSolver, PhaseTimes};

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use deform_core::solver::Solver;
 use deform_materials::elastic::fixed_corotated::FixedCorotated;
 use deform_mpm::{
-    Body, Boundary, Collider, MaterialGroup, MpmParams, MpmSolver, Motion, Pose, Shape,
+    Body, Boundary, Collider, MaterialGroup, Motion, MpmParams, MpmSolver, Pose, Shape,
     ToolContact, Volume,
 };
 
@@ -92,7 +92,14 @@ fn solver() -> MpmSolver<f64> {
     // Plates start touching the block's faces and close at V_CLOSE.
     let left = plate("left", XC - HALF - 0.002, V_CLOSE, 0.0, 0.0, 0.0);
     let right = plate("right", XC + HALF + 0.002, -V_CLOSE, 0.0, 0.0, 0.0);
-    MpmSolver::new(params, materials, vec![body], vec![floor, left, right], vec![]).unwrap()
+    MpmSolver::new(
+        params,
+        materials,
+        vec![body],
+        vec![floor, left, right],
+        vec![],
+    )
+    .unwrap()
 }
 
 /// Steps until `t_end`; returns the time means over the steps after `from` of

@@ -342,7 +342,10 @@ fn mpm(ctx: &Ctx, m: &raw::RawMpm) -> Result<MpmSettings, SceneError> {
         wall: m.wall.as_ref().map_or(Wall::Separate, |w| *w.get_ref()),
         wall_thickness,
         particle_pushout: m.particle_pushout.as_ref().is_none_or(|b| *b.get_ref()),
-        tool_contact: m.tool_contact.as_ref().map_or_else(Default::default, |t| *t.get_ref()),
+        tool_contact: m
+            .tool_contact
+            .as_ref()
+            .map_or_else(Default::default, |t| *t.get_ref()),
     };
     let n = settings.grid_nodes();
     let min_nodes = 2 * settings.wall_nodes() + 2;
