@@ -252,6 +252,21 @@ mod tests {
     }
 
     #[test]
+    fn tool_contact_is_chosen_by_the_scene() {
+        let scene = Scene::parse(SCENE, "contact.toml").unwrap();
+        let s = build_typed::<f64>(&scene, &deform_materials::registry()).unwrap();
+        assert_eq!(s.params().tool_contact, ToolContact::Grid, "the default");
+        let text = SCENE.replace("[mpm]\n", "[mpm]\ntool_contact = \"particle\"\n");
+        let scene = Scene::parse(&text, "contact.toml").unwrap();
+        let s = build_typed::<f64>(&scene, &deform_materials::registry()).unwrap();
+        assert_eq!(s.params().tool_contact, ToolContact::Particle);
+        let bad = SCENE.replace("[mpm]\n", "[mpm]\ntool_contact = \"nodes\"\n");
+        let e = Scene::parse(&bad, "contact.toml").unwrap_err().to_string();
+        assert!(e.starts_with("contact.toml:"), "{e}");
+        assert!(e.contains("grid") && e.contains("particle"), "{e}");
+    }
+
+    #[test]
     fn bench_cube_scene_builds_the_bench_solver() {
         let scene = Scene::parse(SCENE, "bench_cube_small.toml").unwrap();
         let s = build_typed::<f64>(&scene, &deform_materials::registry()).unwrap();
