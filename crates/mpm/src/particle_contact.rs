@@ -16,29 +16,26 @@
 //!    of material of side V⁰^(1/3) around it, so it touches a solid when the solid's
 //!    signed distance at its centre is below its radius r_p = ½ V⁰_p^(1/3): the face of
 //!    a sampled body meets the tool face, not its outermost particle centres. With
-//!    φ = φ_solid(x_p) − r_p < 0 and the relative normal velocity v_n = (v_p − v_c)·n gets the
-//!    impulse that makes v_n the separating speed which removes the penetration in
-//!    one step, J_n = m_p max(0, −φ / dt − v_n) along the outward normal n. It is
-//!    added to v_p, so P2G carries it to the grid like any momentum and the material's
-//!    stress answers it in the same step (a unilateral, fully inelastic contact with
-//!    a one-step position correction; no stiffness to choose, no time-step limit).
-//!    Under a sustained press the particle sits at a penetration of order
-//!    (σ / M)(c dt / h)² h, a few thousandths of a particle spacing.
-//! 2. **Friction, after G2P** ([`friction_pass`]). With the particle's new velocity
-//!    and v_t its tangential velocity relative to the tool, the tangential impulse is
-//!    J_t = −m_p v_t (stick) if m_p |v_t| ≤ μ J_n, else −μ J_n v_t / |v_t| (slip), J_n
-//!    the normal impulse of step 1. Its velocity change is added to v_p and the same
-//!    displacement dt Δv to x_p (the particle moves with the tool while it sticks, so
-//!    there is no creep). `Sticky` tools stick without bound (μ = ∞), `Slip` and
-//!    `Separate` use the collider's `friction`.
+//!    φ = φ_solid(x_p) − r_p < 0 and the relative normal velocity v_n = (v_p − v_c)·n,
+//!    the particle gets J_n = m_p (s (−φ) / dt − min(v_n, 0)) along the outward normal
+//!    n, s = min(1, k dt² / m_p) for a spring k = κ M h (M = ρ c₀² the P-wave modulus,
+//!    h = 2 r_p, κ = [`KAPPA`]): the approach stops and the overlap is pushed back, so
+//!    under a sustained stress σ the particle sits (σ / M) h inside. J_n is added to
+//!    v_p, so P2G carries it to the grid and the stress answers it in the same step.
+//! 2. **Friction, at the grid nodes** ([`scatter`], [`node_friction`]). The particles'
+//!    normal impulses are spread onto the nodes with their own B-spline weights,
+//!    J_i = Σ_p w_ip J_n,p n_p. After the grid update, a node's velocity relative to
+//!    the tool loses its tangential part v_t if m_i |v_t| ≤ μ |J_i| (stick), else
+//!    μ |J_i| / m_i of it (slip); `Sticky` tools stick without bound, `Slip` and
+//!    `Separate` use the collider's `friction`. Acting on the grid velocity, a stuck
+//!    contact strains the material (F sees it) and carries a static load without creep.
 //!
-//! Both impulses, m Δv / dt, go into the collider's wrench, so the readout is the
-//! force the tool exerts, and its tangential part never exceeds μ times its normal
-//! part (per particle, hence in total). A particle touching two tools in one step
-//! keeps the friction of the one with the larger normal impulse.
+//! Both impulses, m Δv / dt, go into the collider's wrench. As Σ_i w_ip = 1, the
+//! friction of a tool never exceeds μ times its normal force (per node, hence in
+//! total). A node reached by two tools takes the one of its largest contribution.
 //!
-//! The grid nodes do not see these tools (only the domain walls and colliders in grid
-//! mode act there). The push-out (`pushout.rs`) stays as a safety net for particles
+//! The grid nodes get no velocity projection from these tools (only friction, and the
+//! domain walls). The push-out (`pushout.rs`) stays as a safety net for particles
 //! deeper than a quarter cell.
 
 use deform_core::collider::{Boundary, ColliderState};
