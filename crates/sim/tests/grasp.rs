@@ -115,3 +115,47 @@ fn a_mirror_placed_pinch_grips_equally_on_any_grid() {
         }
     }
 }
+
+#[test]
+#[ignore = "full 3 mm scene, minutes: cargo test --release -p deform-sim --test grasp -- --ignored --nocapture"]
+fn the_shipped_pinch_lifts_the_dough() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let mut sim = deform_sim::Simulation::load(&dir.join("gripper_pinch_dough.toml")).unwrap();
+    let [table, left, right] =
+        ["table", "left_finger", "right_finger"].map(|n| sim.tool_index(n).unwrap());
+    let weight: f64 = sim.particles().masses().iter().sum::<f64>() * 9.81;
+    let (mut y_lift, mut p0) = (None, 0.0);
+    let (mut up, mut tab, mut time) = (0.0, 0.0, 0.0);
+    while sim.time() < 0.19 - 1e-9 {
+        let info = sim.step().unwrap();
+        let t = sim.time();
+        if y_lift.is_none() && t >= 0.04 {
+            y_lift = Some(sim.diagnostics().center_of_mass[1]);
+        }
+        if t > 0.12 {
+            if time == 0.0 {
+                p0 = sim.diagnostics().momentum[1];
+            }
+            // tool_wrench is on the tool: the material pushes the fingers down.
+            up -= (sim.tool_wrench(left).force[1] + sim.tool_wrench(right).force[1]) * info.dt;
+            tab -= sim.tool_wrench(table).force[1] * info.dt;
+            time += info.dt;
+        }
+    }
+    let d = sim.diagnostics();
+    let rise = d.center_of_mass[1] - y_lift.unwrap();
+    let (up, tab) = (up / time, tab / time);
+    let dp = (d.momentum[1] - p0) / time;
+    eprintln!(
+        "rise {:.2} mm; aloft: fingers {up:.4} N, table {tab:.4} N, weight {weight:.4} N, \
+         momentum rate {dp:.4} N",
+        rise * 1e3
+    );
+    assert!(rise > 0.008, "rose {rise} m of 0.01");
+    assert!(tab.abs() < 0.01 * weight, "the table still carries {tab} N");
+    // Momentum balance of the held ball: fingers − weight = d p / dt (it bounces).
+    assert!(
+        (up - weight - dp).abs() < 0.05 * weight,
+        "{up} − {weight} ≠ {dp}"
+    );
+}
