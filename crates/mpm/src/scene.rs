@@ -24,7 +24,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::{
     Body, Boundary, Collider, Kernel, MaterialGroup, MpmError, MpmParams, MpmSolver, Probe,
-    Transfer, Volume, Wall,
+    ToolContact, Transfer, Volume, Wall,
 };
 
 /// Why a scene could not become an MPM solver.
@@ -78,6 +78,10 @@ pub fn params(scene: &Scene) -> Result<MpmParams, SceneBuildError> {
     };
     p.wall_thickness = m.wall_thickness;
     p.particle_pushout = m.particle_pushout;
+    p.tool_contact = match m.tool_contact {
+        scene::ToolContact::Grid => ToolContact::Grid,
+        scene::ToolContact::Particle => ToolContact::Particle,
+    };
     p.gravity = scene.simulation.gravity;
     p.cfl = scene.simulation.cfl;
     // Threads: the caller's rayon pool (`install`) decides.
@@ -245,6 +249,21 @@ mod tests {
         let e = Scene::parse(&bad, "pushout.toml").unwrap_err().to_string();
         assert!(e.starts_with("pushout.toml:"), "{e}");
         assert!(e.contains("particle_pushout") || e.contains("bool"), "{e}");
+    }
+
+    #[test]
+    fn tool_contact_is_chosen_by_the_scene() {
+        let scene = Scene::parse(SCENE, "contact.toml").unwrap();
+        let s = build_typed::<f64>(&scene, &deform_materials::registry()).unwrap();
+        assert_eq!(s.params().tool_contact, ToolContact::Grid, "the default");
+        let text = SCENE.replace("[mpm]\n", "[mpm]\ntool_contact = \"particle\"\n");
+        let scene = Scene::parse(&text, "contact.toml").unwrap();
+        let s = build_typed::<f64>(&scene, &deform_materials::registry()).unwrap();
+        assert_eq!(s.params().tool_contact, ToolContact::Particle);
+        let bad = SCENE.replace("[mpm]\n", "[mpm]\ntool_contact = \"nodes\"\n");
+        let e = Scene::parse(&bad, "contact.toml").unwrap_err().to_string();
+        assert!(e.starts_with("contact.toml:"), "{e}");
+        assert!(e.contains("grid") && e.contains("particle"), "{e}");
     }
 
     #[test]
