@@ -7,6 +7,7 @@ mod commands;
 mod driver;
 mod error;
 mod progress;
+mod render;
 mod validate;
 
 use clap::{Parser, Subcommand};
@@ -34,6 +35,8 @@ enum Command {
     Materials(commands::materials::MaterialsArgs),
     /// Run the analytic validation cases; table, validation.md/.json and plots.
     Validate(commands::validate::ValidateArgs),
+    /// PNG pictures of a run's frames (particles, tools, colour bar) and a contact sheet.
+    Render(commands::render::RenderArgs),
     /// Error against run time (bar wave sweep, Pareto front), scaling, peak memory.
     Bench(commands::bench::BenchArgs),
 }
@@ -47,6 +50,7 @@ fn main() {
         Command::Materials(a) => commands::materials::run(a),
         Command::Validate(a) => commands::validate::run(a),
         Command::Bench(a) => commands::bench::run(a),
+        Command::Render(a) => commands::render::run(a),
     };
     if let Err(e) = result {
         eprintln!("{}", e.report());

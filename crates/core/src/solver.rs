@@ -62,6 +62,18 @@ pub struct FrameData {
     pub plastic_strain: Vec<f64>,
     /// Index of the particle's material in the scene's material list.
     pub material_id: Vec<u32>,
+    /// Cauchy stress σ = P Fᵀ / det F (of the elastic part), Pa, row-major.
+    pub stress: Vec<[f64; 9]>,
+    /// Deformation gradient F (the elastic part Fe for plastic materials), row-major.
+    pub deformation_gradient: Vec<[f64; 9]>,
+    /// The particle's index in the order the bodies were sampled (constant for the
+    /// particle, whatever order the solver keeps its particles in).
+    pub id: Vec<u32>,
+}
+
+/// A 3×3 matrix as 9 numbers, row-major (the order of the `stress` and `F` arrays).
+pub fn row_major(m: &nalgebra::Matrix3<f64>) -> [f64; 9] {
+    std::array::from_fn(|k| m[(k / 3, k % 3)])
 }
 
 impl FrameData {
@@ -73,6 +85,9 @@ impl FrameData {
         self.von_mises.clear();
         self.plastic_strain.clear();
         self.material_id.clear();
+        self.stress.clear();
+        self.deformation_gradient.clear();
+        self.id.clear();
     }
 }
 

@@ -13,14 +13,13 @@
 //!   origin placed at `position`; the mesh's distance field was sampled by the scene);
 //! * each `[[probe]]` → a box [`Probe`].
 
-use deform_core::collider::{Keyframe, Motion, Pose, Shape};
+use deform_core::collider::Shape;
 use deform_core::material::{FactoryScalar, MaterialRegistry};
 use deform_core::sampling::sample_body;
 use deform_core::scene::{
     self, Precision, Scene, SceneError, Transfer as SceneTransfer, Wall as SceneWall,
 };
 use deform_core::solver::Solver;
-use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::{
     Body, Boundary, Collider, Kernel, MaterialGroup, MpmError, MpmParams, MpmSolver, Probe,
@@ -93,15 +92,8 @@ fn boundary(b: scene::Boundary) -> Boundary {
     }
 }
 
-/// Quaternion `[w, x, y, z]` of a rotation vector (axis × angle, rad).
-fn quaternion(rotation: [f64; 3]) -> [f64; 4] {
-    let q = UnitQuaternion::from_scaled_axis(Vector3::from(rotation));
-    [q.w, q.i, q.j, q.k]
-}
-
 /// The collider of a scene's `[[collider]]`.
 pub fn collider(c: &scene::ColliderSpec, origin: &str) -> Result<Collider, SceneBuildError> {
-    let reference = c.shape.reference_point();
     let shape = match c.shape {
         scene::Shape::Box { min, max } => Shape::Box {
             half_extents: std::array::from_fn(|d| 0.5 * (max[d] - min[d])),
@@ -126,28 +118,7 @@ pub fn collider(c: &scene::ColliderSpec, origin: &str) -> Result<Collider, Scene
             })
         }
     };
-    let pose = Pose::at(reference);
-    let motion = match &c.motion {
-        scene::Motion::Static => Motion::Static { pose },
-        scene::Motion::Kinematic {
-            velocity,
-            angular_velocity,
-        } => Motion::Constant {
-            pose,
-            linear_velocity: *velocity,
-            angular_velocity: *angular_velocity,
-        },
-        scene::Motion::Keyframes(k) => Motion::Keyframed {
-            keyframes: k
-                .iter()
-                .map(|k| Keyframe {
-                    time: k.time,
-                    position: k.position,
-                    orientation: quaternion(k.rotation),
-                })
-                .collect(),
-        },
-    };
+    let motion = c.motion();
     Ok(Collider {
         name: c.name.clone(),
         shape,
@@ -295,7 +266,9 @@ mod tests {
         );
         let st = k.state(0.5);
         assert!((st.pose.position.y - 1.0).abs() < 1e-12);
-        let q = quaternion([0.0, std::f64::consts::FRAC_PI_2, 0.0]);
-        assert!((q[0] - 0.5f64.sqrt()).abs() < 1e-12 && (q[2] - 0.5f64.sqrt()).abs() < 1e-12);
+        // Half way: a quarter turn about y slerped to an eighth.
+        let q = st.pose.orientation;
+        let c = (std::f64::consts::PI / 8.0).cos();
+        assert!((q.w - c).abs() < 1e-12 && (q.j - (1.0 - c * c).sqrt()).abs() < 1e-12);
     }
 }

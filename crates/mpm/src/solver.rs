@@ -4,7 +4,9 @@
 use std::sync::Arc;
 
 use deform_core::collider::{Collider, ColliderState};
-use deform_core::solver::{Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench};
+use deform_core::solver::{
+    row_major, Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench,
+};
 use deform_core::{Mat3, PlasticState, Real, Vec3};
 use rayon::prelude::*;
 
@@ -893,6 +895,9 @@ impl<T: Real> Solver for MpmSolver<T> {
         frame.von_mises.resize(n, 0.0);
         frame.plastic_strain.resize(n, 0.0);
         frame.material_id.resize(n, 0);
+        frame.stress.resize(n, [0.0; 9]);
+        frame.deformation_gradient.resize(n, [0.0; 9]);
+        frame.id.resize(n, 0);
         let mut pk = [Mat3::<T>::zeros(); 64];
         let mut k = 0;
         while k < n {
@@ -920,6 +925,9 @@ impl<T: Real> Solver for MpmSolver<T> {
                 frame.von_mises[id] = (1.5 * dev.norm_squared()).sqrt();
                 frame.plastic_strain[id] = ep;
                 frame.material_id[id] = mat;
+                frame.stress[id] = row_major(&sigma);
+                frame.deformation_gradient[id] = row_major(&f);
+                frame.id[id] = pa.id[s];
             }
             k = e;
         }

@@ -3,11 +3,10 @@
 
 use std::path::Path;
 
-use deform_core::collider::{self, Collider, Keyframe, Motion, Pose};
+use deform_core::collider::{self, Collider};
 use deform_core::material::MaterialRegistry;
 use deform_core::scene::sph::SphRegion;
 use deform_core::scene::{self, Scene, Shape, SphSection};
-use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
 use crate::corrected_gradient::GradientOrder;
@@ -280,7 +279,6 @@ fn lattice_in_shape(
 }
 
 fn to_collider(c: &scene::ColliderSpec) -> Result<Collider, SphError> {
-    let r = c.shape.reference_point();
     let shape = match c.shape {
         Shape::Box { min, max } => collider::Shape::Box {
             half_extents: std::array::from_fn(|d| 0.5 * (max[d] - min[d])),
@@ -305,31 +303,7 @@ fn to_collider(c: &scene::ColliderSpec) -> Result<Collider, SphError> {
             )))
         }
     };
-    let quat = |rv: [f64; 3]| {
-        let q = UnitQuaternion::from_scaled_axis(Vector3::from(rv));
-        [q.w, q.i, q.j, q.k]
-    };
-    let motion = match &c.motion {
-        scene::Motion::Static => Motion::Static { pose: Pose::at(r) },
-        scene::Motion::Kinematic {
-            velocity,
-            angular_velocity,
-        } => Motion::Constant {
-            pose: Pose::at(r),
-            linear_velocity: *velocity,
-            angular_velocity: *angular_velocity,
-        },
-        scene::Motion::Keyframes(k) => Motion::Keyframed {
-            keyframes: k
-                .iter()
-                .map(|k| Keyframe {
-                    time: k.time,
-                    position: k.position,
-                    orientation: quat(k.rotation),
-                })
-                .collect(),
-        },
-    };
+    let motion = c.motion();
     let boundary = match c.boundary {
         scene::Boundary::Sticky => collider::Boundary::Sticky,
         scene::Boundary::Slip => collider::Boundary::Slip,

@@ -4,7 +4,9 @@
 use std::sync::Arc;
 
 use deform_core::material::wave_speed;
-use deform_core::solver::{Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench};
+use deform_core::solver::{
+    row_major, Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench,
+};
 use deform_core::{Mat3, Material, PlasticState, Vec3};
 use rayon::prelude::*;
 
@@ -874,6 +876,10 @@ impl Solver for SphSolver {
                         .map_or(0.0, |p| p.state[i].plastic_strain),
                 );
                 frame.material_id.push(g.material_id);
+                frame.stress.push(row_major(&sigma));
+                frame.deformation_gradient.push(row_major(&fe));
+                // SPH keeps its particles in the order they were sampled.
+                frame.id.push(i as u32);
             }
         }
     }

@@ -4,5 +4,6 @@ pub mod bench;
 pub mod check;
 pub mod curves;
 pub mod materials;
+pub mod render;
 pub mod run;
 pub mod validate;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use deform_core::output::{RunOutput, StopReason};
+use deform_core::output::{RunOutput, StopReason, ToolSurfaces};
 use deform_core::scene::Scene;
 
 use crate::progress::Progress;
@@ -84,7 +84,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     }
     let dir = args.out.clone().unwrap_or_else(|| scene.output.dir.clone());
     let mut out = RunOutput::create(&dir, &scene.output.fields, &scene.extra_series_columns())
-        .map_err(CliError::run)?;
+        .map_err(CliError::run)?
+        .with_tools(ToolSurfaces::from_scene(&scene));
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {

@@ -20,20 +20,30 @@ pub(crate) fn encode_into(data: &[u8], out: &mut String) {
     }
 }
 
-/// Decodes standard padded base64 (for tests of the writers); `None` on bad input.
-#[cfg(test)]
+/// Decodes standard padded base64 (whitespace is skipped); `None` on bad input.
 pub(crate) fn decode(s: &str) -> Option<Vec<u8>> {
-    let s = s.trim().as_bytes();
+    let mut value = [u8::MAX; 256];
+    for (i, &a) in ALPHABET.iter().enumerate() {
+        value[a as usize] = i as u8;
+    }
+    let s: Vec<u8> = s.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
     if s.len() % 4 != 0 {
         return None;
     }
-    let val = |c: u8| ALPHABET.iter().position(|&a| a == c).map(|v| v as u32);
-    let mut out = Vec::new();
-    for q in s.chunks(4) {
+    let mut out = Vec::with_capacity(s.len() / 4 * 3);
+    let quads = s.len() / 4;
+    for (k, q) in s.chunks(4).enumerate() {
         let pad = q.iter().rev().take_while(|&&c| c == b'=').count();
+        if pad > 2 || (pad > 0 && k + 1 != quads) {
+            return None;
+        }
         let mut n = 0u32;
         for &c in &q[..4 - pad] {
-            n = (n << 6) | val(c)?;
+            let v = value[c as usize];
+            if v == u8::MAX {
+                return None;
+            }
+            n = (n << 6) | u32::from(v);
         }
         n <<= 6 * pad as u32;
         let bytes = [(n >> 16) as u8, (n >> 8) as u8, n as u8];

@@ -1,5 +1,6 @@
-//! Output writers: ParaView time series (`.vtu` frames + a `.pvd` index), the
-//! per-step `series.csv`, and `summary.json`.
+//! Output writers: ParaView time series (`.vtu` frames + a `.pvd` index, the tools'
+//! surfaces as `tools_NNNNN.vtu` + `tools.pvd`), the per-step `series.csv`, and
+//! `summary.json`; and the reader of the frames ([`read`]) that `deform render` uses.
 //!
 //! Every file is written atomically: whole files go to a temporary name in the same
 //! directory and are renamed into place ([`write_atomic`]), so a reader (or a run that
@@ -8,8 +9,10 @@
 mod atomic;
 mod base64;
 mod pvd;
+pub mod read;
 mod series;
 mod summary;
+mod tools;
 mod vtu;
 
 use std::path::{Path, PathBuf};
@@ -20,6 +23,7 @@ pub use atomic::write_atomic;
 pub use pvd::PvdIndex;
 pub use series::{SeriesRow, SeriesWriter, SERIES_COLUMNS};
 pub use summary::{StopReason, Summary};
+pub use tools::{tools_vtu_bytes, ToolFrame, ToolSurfaces};
 pub use vtu::{vtu_bytes, write_vtu};
 
 use crate::scene::Field;
@@ -48,6 +52,7 @@ impl OutputError {
 }
 
 /// The files of one run in one directory: `frame_NNNNN.vtu` + `frames.pvd`,
+/// `tools_NNNNN.vtu` + `tools.pvd` (when the scene has colliders, [`RunOutput::with_tools`]),
 /// `series.csv`, `summary.json`.
 #[derive(Debug)]
 pub struct RunOutput {
@@ -55,6 +60,9 @@ pub struct RunOutput {
     fields: Vec<Field>,
     pvd: PvdIndex,
     series: SeriesWriter,
+    tools: ToolSurfaces,
+    tool_frame: ToolFrame,
+    tools_pvd: PvdIndex,
 }
 
 impl RunOutput {
@@ -70,8 +78,10 @@ impl RunOutput {
         if let Ok(entries) = std::fs::read_dir(dir) {
             for e in entries.flatten() {
                 let name = e.file_name().to_string_lossy().into_owned();
-                let stale = (name.starts_with("frame_") && name.ends_with(".vtu"))
+                let stale = ((name.starts_with("frame_") || name.starts_with("tools_"))
+                    && name.ends_with(".vtu"))
                     || name == "frames.pvd"
+                    || name == "tools.pvd"
                     || name == "series.csv"
                     || name == "summary.json";
                 if stale {
@@ -86,7 +96,17 @@ impl RunOutput {
             fields: fields.to_vec(),
             pvd: PvdIndex::default(),
             series,
+            tools: ToolSurfaces::default(),
+            tool_frame: ToolFrame::default(),
+            tools_pvd: PvdIndex::default(),
         })
+    }
+
+    /// Also writes the tools' surfaces at their poses with every frame
+    /// (`tools_NNNNN.vtu`, `tools.pvd`); nothing when `tools` is empty.
+    pub fn with_tools(mut self, tools: ToolSurfaces) -> Self {
+        self.tools = tools;
+        self
     }
 
     /// The output directory.
@@ -104,10 +124,22 @@ impl RunOutput {
         self.pvd.last_time()
     }
 
-    /// Writes frame `frame_NNNNN.vtu` at simulated `time` (s), then the updated
-    /// `frames.pvd`, and flushes the series rows so far.
+    /// Writes frame `frame_NNNNN.vtu` at simulated `time` (s) (and the tools'
+    /// `tools_NNNNN.vtu` with `tools.pvd`), then the updated `frames.pvd`, and
+    /// flushes the series rows so far.
     pub fn write_frame(&mut self, time: f64, frame: &FrameData) -> Result<(), OutputError> {
-        let name = format!("frame_{:05}.vtu", self.pvd.len());
+        let number = self.pvd.len();
+        if !self.tools.is_empty() {
+            let name = format!("tools_{number:05}.vtu");
+            self.tools.at(time, &mut self.tool_frame);
+            write_atomic(
+                &self.dir.join(&name),
+                tools_vtu_bytes(&self.tool_frame).as_bytes(),
+            )?;
+            self.tools_pvd.push(time, name);
+            self.tools_pvd.write(&self.dir.join("tools.pvd"))?;
+        }
+        let name = format!("frame_{number:05}.vtu");
         write_vtu(&self.dir.join(&name), frame, &self.fields)?;
         self.pvd.push(time, name);
         self.pvd.write(&self.dir.join("frames.pvd"))?;

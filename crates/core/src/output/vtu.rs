@@ -12,7 +12,8 @@ use super::{write_atomic, OutputError};
 use crate::scene::Field;
 use crate::solver::FrameData;
 
-fn data_array(s: &mut String, ty: &str, name: &str, components: usize, bytes: &[u8]) {
+/// Appends one inline binary `DataArray` element.
+pub(super) fn data_array(s: &mut String, ty: &str, name: &str, components: usize, bytes: &[u8]) {
     let _ = write!(
         s,
         "        <DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"binary\">\n          "
@@ -74,6 +75,24 @@ pub fn vtu_bytes(frame: &FrameData, fields: &[Field]) -> String {
                     .flat_map(|&m| (m as i32).to_le_bytes())
                     .collect();
                 data_array(&mut s, "Int32", name, 1, &b)
+            }
+            Field::Stress if frame.stress.len() == n => data_array(
+                &mut s,
+                "Float64",
+                name,
+                9,
+                &f64_bytes(frame.stress.iter().flatten().copied()),
+            ),
+            Field::F if frame.deformation_gradient.len() == n => data_array(
+                &mut s,
+                "Float64",
+                name,
+                9,
+                &f64_bytes(frame.deformation_gradient.iter().flatten().copied()),
+            ),
+            Field::Id if frame.id.len() == n => {
+                let b: Vec<u8> = frame.id.iter().flat_map(|&i| i.to_le_bytes()).collect();
+                data_array(&mut s, "UInt32", name, 1, &b)
             }
             // A solver that does not fill a column: leave the array out.
             _ => {}
@@ -139,6 +158,9 @@ mod tests {
             von_mises: vec![0.0, 12.5],
             plastic_strain: vec![0.0, 0.01],
             material_id: vec![0, 3],
+            stress: vec![[1.0; 9], [2.0; 9]],
+            deformation_gradient: vec![[0.5; 9], [0.25; 9]],
+            id: vec![7, 4],
         };
         let xml = vtu_bytes(&frame, &Field::ALL);
         assert!(xml.contains("NumberOfPoints=\"2\" NumberOfCells=\"2\""));
@@ -156,6 +178,17 @@ mod tests {
         assert_eq!(f64::from_le_bytes(b[8..16].try_into().unwrap()), 12.5);
         let (_, _, b) = array(&xml, "offsets");
         assert_eq!(i64::from_le_bytes(b[8..16].try_into().unwrap()), 2);
+        let (ty, nc, b) = array(&xml, "stress");
+        assert_eq!((ty.as_str(), nc, b.len()), ("Float64", 9, 18 * 8));
+        assert_eq!(
+            f64::from_le_bytes(b[9 * 8..10 * 8].try_into().unwrap()),
+            2.0
+        );
+        let (ty, nc, _) = array(&xml, "F");
+        assert_eq!((ty.as_str(), nc), ("Float64", 9));
+        let (ty, _, b) = array(&xml, "id");
+        assert_eq!(ty, "UInt32");
+        assert_eq!(b, [7, 0, 0, 0, 4, 0, 0, 0]);
         // Only the requested fields.
         let xml = vtu_bytes(&frame, &[Field::J]);
         assert!(xml.contains("Name=\"J\"") && !xml.contains("Name=\"velocity\""));

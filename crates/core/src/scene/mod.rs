@@ -387,6 +387,42 @@ pub struct ColliderSpec {
     pub friction: f64,
 }
 
+impl ColliderSpec {
+    /// The collider's kinematics for [`crate::collider`]: the pose is that of the
+    /// shape's reference point ([`Shape::reference_point`]), unrotated at t = 0;
+    /// keyframe rotations (rotation vectors) become quaternions.
+    pub fn motion(&self) -> crate::collider::Motion {
+        use crate::collider::{Keyframe as K, Motion as M, Pose};
+        let pose = Pose::at(self.shape.reference_point());
+        match &self.motion {
+            Motion::Static => M::Static { pose },
+            Motion::Kinematic {
+                velocity,
+                angular_velocity,
+            } => M::Constant {
+                pose,
+                linear_velocity: *velocity,
+                angular_velocity: *angular_velocity,
+            },
+            Motion::Keyframes(k) => M::Keyframed {
+                keyframes: k
+                    .iter()
+                    .map(|k| {
+                        let q = nalgebra::UnitQuaternion::from_scaled_axis(
+                            nalgebra::Vector3::from(k.rotation),
+                        );
+                        K {
+                            time: k.time,
+                            position: k.position,
+                            orientation: [q.w, q.i, q.j, q.k],
+                        }
+                    })
+                    .collect(),
+            },
+        }
+    }
+}
+
 /// `[[probe]]`: a box region whose particles' mean position and velocity and total force
 /// are recorded every series row. Membership is decided at t = 0 (the particles
 /// initially inside are followed).
@@ -413,11 +449,33 @@ pub enum Field {
     PlasticStrain,
     /// Material index.
     MaterialId,
+    /// Cauchy stress σ, Pa: 9 components, row-major (σ_xx, σ_xy, σ_xz, σ_yx, …).
+    Stress,
+    /// Deformation gradient F (the elastic part Fe for plastic materials): 9
+    /// components, row-major (F_xx, F_xy, F_xz, F_yx, …).
+    #[serde(rename = "F")]
+    F,
+    /// The particle's index in the order the bodies were sampled; it follows the
+    /// particle through the solver's re-ordering.
+    Id,
 }
 
 impl Field {
     /// Every field, in output order.
-    pub const ALL: [Field; 5] = [
+    pub const ALL: [Field; 8] = [
+        Field::Velocity,
+        Field::J,
+        Field::VonMises,
+        Field::PlasticStrain,
+        Field::MaterialId,
+        Field::Stress,
+        Field::F,
+        Field::Id,
+    ];
+
+    /// The fields written when `[output] fields` is not given (the tensors and the
+    /// id only on request: they more than double the size of a frame).
+    pub const DEFAULT: [Field; 5] = [
         Field::Velocity,
         Field::J,
         Field::VonMises,
@@ -433,6 +491,9 @@ impl Field {
             Field::VonMises => "von_mises",
             Field::PlasticStrain => "plastic_strain",
             Field::MaterialId => "material_id",
+            Field::Stress => "stress",
+            Field::F => "F",
+            Field::Id => "id",
         }
     }
 }
@@ -445,7 +506,7 @@ pub struct OutputSettings {
     pub dir: PathBuf,
     /// Simulated time between frames, s (default end_time / 50).
     pub frame_every: f64,
-    /// Fields written to frames besides position (default all).
+    /// Fields written to frames besides position (default [`Field::DEFAULT`]).
     pub fields: Vec<Field>,
     /// Steps between rows of `series.csv` (default 1: every step).
     pub series_every: usize,

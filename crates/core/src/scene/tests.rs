@@ -154,7 +154,7 @@ fn good_scene_parses_with_defaults() {
     assert_eq!(s.probes[0].name, "top");
     assert_eq!(s.output.dir, std::path::PathBuf::from("output/s"));
     assert_eq!(s.output.series_every, 2);
-    assert_eq!(s.output.fields, Field::ALL.to_vec());
+    assert_eq!(s.output.fields, Field::DEFAULT.to_vec());
     assert_eq!(
         s.extra_series_columns()[..4],
         ["plate_fx", "plate_fy", "plate_fz", "top_x"].map(String::from)

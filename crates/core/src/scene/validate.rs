@@ -1042,7 +1042,7 @@ fn output(
         return Ok(OutputSettings {
             dir: default_dir,
             frame_every: sim.end_time / 50.0,
-            fields: Field::ALL.to_vec(),
+            fields: Field::DEFAULT.to_vec(),
             series_every: 1,
         });
     };
@@ -1060,7 +1060,7 @@ fn output(
     let mut fields = o
         .fields
         .as_ref()
-        .map_or(Field::ALL.to_vec(), |f| f.get_ref().clone());
+        .map_or(Field::DEFAULT.to_vec(), |f| f.get_ref().clone());
     fields.sort();
     fields.dedup();
     let series_every = match &o.series_every {

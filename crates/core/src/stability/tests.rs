@@ -25,6 +25,7 @@ fn frame(position: Vec<[f64; 3]>) -> FrameData {
         plastic_strain: vec![0.0; n],
         material_id: vec![0; n],
         position,
+        ..Default::default()
     }
 }
 
