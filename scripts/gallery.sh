@@ -8,7 +8,8 @@
 # A scene that runs longer than GALLERY_TIMEOUT seconds (default 300) is interrupted
 # with Ctrl-C (SIGINT): deform then writes the state reached as the last frame, and
 # the page says how far the run got. GALLERY_THREADS (default all cores) is passed to
-# `deform run --threads`; GALLERY_WIDTH (default 360) is the picture width in pixels.
+# `deform run --threads`; GALLERY_WIDTH (default 360) is the picture width in pixels;
+# DEFORM names a deform binary to use instead of building this checkout's.
 set -euo pipefail
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -21,8 +22,9 @@ img="docs/img/gallery"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-cargo build --release -p deform-cli --quiet
-deform="$root/target/release/deform"
+# DEFORM: a deform binary to use instead of building this checkout's.
+if [[ -z "${DEFORM:-}" ]]; then cargo build --release -p deform-cli --quiet; fi
+deform="${DEFORM:-$root/target/release/deform}"
 mkdir -p "$img"
 
 # The camera of each scene (default iso): bands lying in the x-z plane from above.
@@ -52,7 +54,10 @@ for name in "${names[@]}"; do
     continue
   fi
   view=$(view_of "$name")
-  "$deform" render "$out" --view "$view" --width "$width" --out "$work/$name-png" > /dev/null
+  if ! "$deform" render "$out" --view "$view" --width "$width" --out "$work/$name-png" > /dev/null; then
+    echo "   render failed"
+    continue
+  fi
   mapfile -t pngs < <(ls "$work/$name-png"/frame_*.png | sort)
   n=${#pngs[@]}
   cp "${pngs[0]}" "$img/${name}_start.png"
@@ -60,9 +65,16 @@ for name in "${names[@]}"; do
   cp "${pngs[$((n - 1))]}" "$img/${name}_end.png"
   # What the run did, for the page.
   python3 - "$out/summary.json" "$scene" "$ms" "$rc" "$view" > "$img/${name}.txt" <<'EOF'
-import json, sys, tomllib
-s = json.load(open(sys.argv[1]))
+import json, os, re, sys, tomllib
 end = tomllib.load(open(sys.argv[2], "rb"))["simulation"]["end_time"]
+if os.path.exists(sys.argv[1]):
+    s = json.load(open(sys.argv[1]))
+else:  # killed before it could write its summary: what the frames say
+    out = os.path.dirname(sys.argv[1])
+    pvd = open(os.path.join(out, "frames.pvd")).read()
+    times = [float(t) for t in re.findall(r'timestep="([^"]+)"', pvd)]
+    s = {"simulated_time": times[-1], "frames": len(times), "stop_reason": "killed",
+         "particles": "?", "solver": "?"}
 print(json.dumps({
     "end_time": end, "simulated_time": s["simulated_time"], "frames": s["frames"],
     "particles": s["particles"], "solver": s["solver"], "stop_reason": s["stop_reason"],
@@ -90,7 +102,7 @@ for n in names:
     how = (f"the whole run, {m['simulated_time']:.4g} s" if done else
            f"**stopped at t = {m['simulated_time']:.4g} s of {m['end_time']:g} s** ({m['stop_reason']})")
     print(f"## `{n}`\n")
-    print(f"[`scenes/{n}.toml`](../scenes/{n}.toml): {m['solver'].upper()}, {m['particles']} particles, "
+    print(f"[`scenes/{n}.toml`](../scenes/{n}.toml): {str(m['solver']).upper()}, {m['particles']} particles, "
           f"{how}, {m['frames']} frames, {m['seconds']} s to run; view `{m['view']}`.\n")
     print("| start | middle | end |\n|---|---|---|")
     print("| " + " | ".join(f"![{n} {w}](img/gallery/{n}_{w}.png)" for w in ("start", "middle", "end")) + " |\n")
