@@ -47,7 +47,7 @@ for name in "${names[@]}"; do
   echo "== $name"
   start=$(date +%s%N)
   rc=0
-  timeout -s INT -k 30 "$timeout_s" "$deform" run "$scene" --out "$out" --quiet "${threads[@]}" || rc=$?
+  timeout --foreground -s INT -k 30 "$timeout_s" "$deform" run "$scene" --out "$out" --quiet "${threads[@]}" || rc=$?
   ms=$(( ($(date +%s%N) - start) / 1000000 ))
   if [[ ! -f "$out/frames.pvd" ]]; then
     echo "   no frames (exit $rc)"
@@ -73,8 +73,11 @@ else:  # killed before it could write its summary: what the frames say
     out = os.path.dirname(sys.argv[1])
     pvd = open(os.path.join(out, "frames.pvd")).read()
     times = [float(t) for t in re.findall(r'timestep="([^"]+)"', pvd)]
+    first = open(os.path.join(out, "frame_00000.vtu")).read(4096)
+    points = int(re.search(r'NumberOfPoints="(\d+)"', first).group(1))
+    solver = tomllib.load(open(sys.argv[2], "rb"))["simulation"].get("solver", "mpm")
     s = {"simulated_time": times[-1], "frames": len(times), "stop_reason": "killed",
-         "particles": "?", "solver": "?"}
+         "particles": points, "solver": solver}
 print(json.dumps({
     "end_time": end, "simulated_time": s["simulated_time"], "frames": s["frames"],
     "particles": s["particles"], "solver": s["solver"], "stop_reason": s["stop_reason"],
