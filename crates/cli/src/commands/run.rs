@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use deform_core::output::{RunOutput, StopReason};
+use deform_core::output::{RunOutput, StopReason, ToolSurfaces};
 use deform_core::scene::Scene;
 
 use crate::progress::Progress;
@@ -122,7 +122,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             )));
         }
         RunOutput::create(&dir, &scene.output.fields, &columns).map_err(CliError::run)?
-    };
+    }
+    .with_tools(ToolSurfaces::from_scene(&scene));
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {
