@@ -4,11 +4,13 @@
 //! file, each implementing [`deform_core::Material`] generically over the scalar:
 //!
 //! * [`elastic`]: `linear`, `stvk`, `neo-hookean`, `neo-hookean-j`,
-//!   `bounded-neo-hookean`, `fixed-corotated`;
+//!   `bounded-neo-hookean`, `fixed-corotated`, and the rubber laws `ogden`, `yeoh`,
+//!   `arruda-boyce`, `gent`;
 //! * [`plastic`]: von Mises on Hencky strain, Bargteil 2007, snow (Stomakhin 2013),
 //!   composed with any elastic law by the parameter `plasticity`;
 //! * [`curves`]: homogeneous stress–stretch curves (uniaxial, equibiaxial, planar,
 //!   principal), the engine of `deform curves`;
+//! * [`sensitivity`]: ∂(∂ψ/∂σ)/∂θ of the rubber laws, for `deform fit`'s Jacobian;
 //! * [`registry`], which registers every model under the name users type, and
 //!   [`samples`], one parameter set per model (and per plastic combination) that the
 //!   conformance suite ([`deform_core::material::conformance`]) runs over.
@@ -19,6 +21,7 @@
 pub mod curves;
 pub mod elastic;
 pub mod plastic;
+pub mod sensitivity;
 
 use std::sync::Arc;
 
@@ -66,20 +69,67 @@ impl Sample {
     }
 }
 
-/// One sample per built-in elastic model (μ = 100 Pa, λ = 27.78 Pa; one given as
-/// E, ν instead), and every elastic model with each plastic model.
+/// One sample per built-in elastic model (μ = 100 Pa, λ = 27.78 Pa, or the same
+/// reference moduli for the rubber laws; one given as E, ν instead), and every elastic model with each plastic model.
 pub fn samples() -> Vec<Sample> {
     let (mu, lambda) = (100.0, 27.78);
-    let models: [(&'static str, Params); 6] = [
-        ("linear", Params::new()),
-        ("stvk", Params::new()),
-        ("neo-hookean", Params::new()),
-        ("neo-hookean-j", Params::new()),
+    let lame_params = |p: Params| p.with("mu", mu).with("lambda", lambda);
+    // The rubber laws with the same reference moduli: μ₀ = 100 Pa, κ = λ + 2μ₀/3.
+    let kappa = lambda + 2.0 * mu / 3.0;
+    let ab = elastic::arruda_boyce::ArrudaBoyce {
+        mu: 100.0,
+        lambda_m: 3.0,
+        kappa,
+    };
+    let ab_mu0 = ab.shear_modulus();
+    let models: Vec<(&'static str, Params, (f64, f64))> = vec![
+        ("linear", lame_params(Params::new()), (mu, lambda)),
+        ("stvk", lame_params(Params::new()), (mu, lambda)),
+        ("neo-hookean", lame_params(Params::new()), (mu, lambda)),
+        ("neo-hookean-j", lame_params(Params::new()), (mu, lambda)),
         (
             "bounded-neo-hookean",
-            Params::new().with("stress_bound", 80.0),
+            lame_params(Params::new().with("stress_bound", 80.0)),
+            (mu, lambda),
         ),
-        ("fixed-corotated", Params::new()),
+        ("fixed-corotated", lame_params(Params::new()), (mu, lambda)),
+        (
+            "ogden",
+            Params::new()
+                .with("mu1", 100.0)
+                .with("alpha1", 1.5)
+                .with("mu2", 5.0)
+                .with("alpha2", 5.0)
+                .with("mu3", -12.5)
+                .with("alpha3", -2.0)
+                .with("kappa", kappa),
+            (mu, lambda),
+        ),
+        (
+            "yeoh",
+            Params::new()
+                .with("c10", 50.0)
+                .with("c20", -2.0)
+                .with("c30", 0.3)
+                .with("kappa", kappa),
+            (mu, lambda),
+        ),
+        (
+            "arruda-boyce",
+            Params::new()
+                .with("mu", ab.mu)
+                .with("lambda_m", ab.lambda_m)
+                .with("kappa", kappa),
+            (ab_mu0, kappa - 2.0 * ab_mu0 / 3.0),
+        ),
+        (
+            "gent",
+            Params::new()
+                .with("mu", mu)
+                .with("jm", 20.0)
+                .with("kappa", kappa),
+            (mu, lambda),
+        ),
     ];
     let plastic: [(&str, Params, PlasticExpectation); 4] = [
         (
@@ -125,29 +175,28 @@ pub fn samples() -> Vec<Sample> {
         ),
     ];
     let mut out = Vec::new();
-    for (model, own) in &models {
-        let mut params = own.clone().with("mu", mu).with("lambda", lambda);
+    for (model, own, lame) in &models {
         out.push(Sample {
             model,
             label: model.to_string(),
-            params: params.clone(),
-            lame: (mu, lambda),
+            params: own.clone(),
+            lame: *lame,
             objective: *model != "linear",
             plastic: None,
         });
         for (pname, pp, expect) in &plastic {
+            let mut params = own.clone();
             for (k, v) in pp.iter() {
                 params.insert(k, v.clone());
             }
             out.push(Sample {
                 model,
                 label: format!("{model}+{pname}"),
-                params: params.clone(),
-                lame: (mu, lambda),
+                params,
+                lame: *lame,
                 objective: *model != "linear",
                 plastic: Some(*expect),
             });
-            params = own.clone().with("mu", mu).with("lambda", lambda);
         }
     }
     // The same Neo-Hookean from (E, ν): E = 2μ(1 + ν), ν = λ / (2(λ + μ)).

@@ -245,3 +245,152 @@ fn points_outside_the_domain_are_failures_not_numbers() {
     assert!(c[0].is_ok() && c[1].is_ok() && c[2].is_ok());
     assert!(c[3].is_err() && c[4].is_err(), "{c:?}");
 }
+
+// The rubber laws. Principal: F = diag(s, 1, 1), J = s, λ̄ = (s^(2/3), s^(−1/3), s^(−1/3)),
+// Ī1 = s^(−2/3)(s² + 2), dĪ1/ds = (4/3)(s^(1/3) − s^(−5/3)); P11 = dψ/ds of the 1-D energy.
+
+fn assert_rubber(
+    name: &str,
+    params: Params,
+    mode: Mode,
+    closed: impl Fn(f64) -> f64,
+    tol: impl Fn(f64) -> f64,
+) {
+    let m = deform_materials::registry()
+        .create::<f64>(name, params)
+        .unwrap();
+    let s = "0.5:3.0:0.05".parse::<StretchRange>().unwrap().values();
+    let got = curve(m.as_ref(), mode, StressMeasure::Nominal, &s);
+    for (x, g) in s.iter().zip(got) {
+        let want = closed(*x);
+        let g = g.unwrap_or_else(|e| panic!("{name} {mode:?} at {x}: {e}"));
+        let err = (g - want).abs() / want.abs().max(MU);
+        assert!(
+            err < tol(want),
+            "{name} {mode:?} at {x}: {g} vs {want} ({err:e})"
+        );
+    }
+}
+
+const KAPPA: f64 = 500.0;
+const OGDEN: [(f64, f64); 3] = [(100.0, 1.5), (5.0, 5.0), (-12.5, -2.0)];
+
+fn ogden_params(kappa: f64) -> Params {
+    let mut p = Params::new().with("kappa", kappa);
+    for (k, (mu, a)) in OGDEN.iter().enumerate() {
+        p.insert(&format!("mu{}", k + 1), *mu);
+        p.insert(&format!("alpha{}", k + 1), *a);
+    }
+    p
+}
+
+fn di1(s: f64) -> (f64, f64) {
+    (
+        s.powf(-2.0 / 3.0) * (s * s + 2.0),
+        4.0 / 3.0 * (s.powf(1.0 / 3.0) - s.powf(-5.0 / 3.0)),
+    )
+}
+
+#[test]
+fn principal_rubber_laws_are_the_derivative_of_their_1d_energy() {
+    // Ogden: ψ(s) = Σ μ/α (s^(2α/3) + 2 s^(−α/3) − 3) + κ/2 (s − 1)².
+    assert_rubber(
+        "ogden",
+        ogden_params(KAPPA),
+        Mode::Principal,
+        |s| {
+            OGDEN
+                .iter()
+                .map(|(mu, a)| {
+                    mu * 2.0 / 3.0 * (s.powf(2.0 * a / 3.0 - 1.0) - s.powf(-a / 3.0 - 1.0))
+                })
+                .sum::<f64>()
+                + KAPPA * (s - 1.0)
+        },
+        |_| 1e-9,
+    );
+    // Yeoh: W₁ = C10 + 2 C20 x + 3 C30 x², x = Ī1 − 3.
+    let (c1, c2, c3) = (50.0, -2.0, 0.3);
+    assert_rubber(
+        "yeoh",
+        Params::new()
+            .with("c10", c1)
+            .with("c20", c2)
+            .with("c30", c3)
+            .with("kappa", KAPPA),
+        Mode::Principal,
+        |s| {
+            let (i1, d) = di1(s);
+            let x = i1 - 3.0;
+            (c1 + 2.0 * c2 * x + 3.0 * c3 * x * x) * d + KAPPA * (s - 1.0)
+        },
+        |_| 1e-9,
+    );
+    // Gent: W₁ = μ/2 / (1 − x/Jm).
+    let jm = 20.0;
+    assert_rubber(
+        "gent",
+        Params::new()
+            .with("mu", MU)
+            .with("jm", jm)
+            .with("kappa", KAPPA),
+        Mode::Principal,
+        |s| {
+            let (i1, d) = di1(s);
+            0.5 * MU / (1.0 - (i1 - 3.0) / jm) * d + KAPPA * (s - 1.0)
+        },
+        |_| 1e-9,
+    );
+    // Arruda–Boyce: W₁ = μ Σ i Cᵢ Ī1^(i−1) / λm^(2i−2).
+    let lm = 3.0f64;
+    let c = [0.5, 0.05, 11.0 / 1050.0, 19.0 / 7000.0, 519.0 / 673750.0];
+    assert_rubber(
+        "arruda-boyce",
+        Params::new()
+            .with("mu", MU)
+            .with("lambda_m", lm)
+            .with("kappa", KAPPA),
+        Mode::Principal,
+        |s| {
+            let (i1, d) = di1(s);
+            let w1: f64 = (0..5)
+                .map(|i| MU * c[i] * (i + 1) as f64 * i1.powi(i as i32) / lm.powi(2 * i as i32))
+                .sum();
+            w1 * d + KAPPA * (s - 1.0)
+        },
+        |_| 1e-9,
+    );
+}
+
+#[test]
+fn nearly_incompressible_ogden_approaches_the_incompressible_closed_forms() {
+    // Incompressible Ogden (Ogden 1972): uniaxial P = Σ μ (λ^(α−1) − λ^(−α/2−1)),
+    // equibiaxial P = Σ μ (λ^(α−1) − λ^(−2α−1)), planar P = Σ μ (λ^(α−1) − λ^(−α−1)).
+    // With κ = 10⁶ μ₀ the compressible law differs by O(|P|/κ): J − 1 is of that order.
+    // Measured: at most 1.0 |P|/κ (equibiaxial compression to 0.5); asserted 3 |P|/κ.
+    let kappa = 1e8;
+    let p = ogden_params(kappa);
+    let tol = |want: f64| 3.0 * (want.abs() + MU) / kappa;
+    let sum = |f: &dyn Fn(f64, f64) -> f64| OGDEN.iter().map(|(m, a)| f(*m, *a)).sum::<f64>();
+    assert_rubber(
+        "ogden",
+        p.clone(),
+        Mode::Uniaxial,
+        |l| sum(&|m, a| m * (l.powf(a - 1.0) - l.powf(-a / 2.0 - 1.0))),
+        tol,
+    );
+    assert_rubber(
+        "ogden",
+        p.clone(),
+        Mode::Equibiaxial,
+        |l| sum(&|m, a| m * (l.powf(a - 1.0) - l.powf(-2.0 * a - 1.0))),
+        tol,
+    );
+    assert_rubber(
+        "ogden",
+        p,
+        Mode::Planar,
+        |l| sum(&|m, a| m * (l.powf(a - 1.0) - l.powf(-a - 1.0))),
+        tol,
+    );
+}

@@ -225,14 +225,27 @@ pub fn compose<T: Real, E: Material<T> + 'static>(
     elastic: E,
     mu: f64,
     _lambda: f64,
+    p: Params,
+    own: &[&str],
+) -> Result<Arc<dyn Material<T>>, MaterialError> {
+    let mut accepted: Vec<&str> = vec!["youngs_modulus", "poisson_ratio", "mu", "lambda"];
+    accepted.extend_from_slice(own);
+    compose_own(model, elastic, mu, p, &accepted)
+}
+
+/// [`compose`] for a law that takes no elastic constants: `own` lists every parameter
+/// already taken; `mu` is the law's reference shear modulus (Pa), used by the returns.
+pub fn compose_own<T: Real, E: Material<T> + 'static>(
+    model: &str,
+    elastic: E,
+    mu: f64,
     mut p: Params,
     own: &[&str],
 ) -> Result<Arc<dyn Material<T>>, MaterialError> {
     let density = T::lit(p.take_spec(model, &DENSITY)?);
     let kind = p.take_text(PLASTICITY)?;
-    let mut accepted: Vec<&str> =
-        vec!["youngs_modulus", "poisson_ratio", "mu", "lambda", "density"];
-    accepted.extend_from_slice(own);
+    let mut accepted: Vec<&str> = own.to_vec();
+    accepted.push("density");
     accepted.push(PLASTICITY);
     let wrap = |plastic_specs: &[ParamSpec], p: Params, accepted: &mut Vec<&str>| {
         accepted.extend(plastic_specs.iter().map(|s| s.name));
