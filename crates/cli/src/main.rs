@@ -30,6 +30,8 @@ enum Command {
     Check(commands::check::CheckArgs),
     /// Homogeneous stress–stretch curves of one or more materials.
     Curves(commands::curves::CurvesArgs),
+    /// Fit a material law's parameters to homogeneous test data.
+    Fit(commands::fit::FitArgs),
     /// List the material models, or describe one.
     Materials(commands::materials::MaterialsArgs),
     /// Run the analytic validation cases; table, validation.md/.json and plots.
@@ -44,6 +46,7 @@ fn main() {
         Command::Run(a) => commands::run::run(a),
         Command::Check(a) => commands::check::run(a),
         Command::Curves(a) => commands::curves::run(a),
+        Command::Fit(a) => commands::fit::run(a),
         Command::Materials(a) => commands::materials::run(a),
         Command::Validate(a) => commands::validate::run(a),
         Command::Bench(a) => commands::bench::run(a),

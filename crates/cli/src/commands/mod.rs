@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod check;
 pub mod curves;
+pub mod fit;
 pub mod materials;
 pub mod run;
 pub mod validate;
