@@ -1,17 +1,10 @@
 //! `deform`: the command-line front end. It parses arguments, calls the libraries, and
 //! turns their errors into one clear line on stderr with exit code 2 (bad input) or 1
-//! (a run that failed). It knows no physics.
-
-mod build;
-mod commands;
-mod driver;
-mod error;
-mod progress;
-mod validate;
+//! (a run that failed). It knows no physics; the subcommands live in the library
+//! (`lib.rs`), which the Python package calls too.
 
 use clap::{Parser, Subcommand};
-
-pub use error::CliError;
+use deform_cli::commands;
 
 /// Simulate highly deformable objects (MPM and meshless SPH) and compare constitutive laws.
 #[derive(Parser, Debug)]

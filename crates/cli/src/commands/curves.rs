@@ -16,9 +16,10 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use clap::{Arg, ArgAction, ArgMatches, Args, Command, FromArgMatches};
-use deform_core::material::Params;
+use deform_core::material::{Material, MaterialRegistry, Params};
 use deform_materials::curves::{curve, Mode, PointFailure, StressMeasure, StretchRange};
 
 use crate::CliError;
@@ -180,6 +181,26 @@ impl Args for CurvesArgs {
     }
 }
 
+/// The `f64` law of the `k`-th (0-based) `--material`; errors name it as
+/// `material k+1 (`name`): …`.
+pub fn create_law(
+    registry: &mut MaterialRegistry,
+    k: usize,
+    mat: &MaterialArg,
+) -> Result<Arc<dyn Material<f64>>, CliError> {
+    let culprit = |e: &dyn std::fmt::Display| format!("material {} (`{}`): {e}", k + 1, mat.name);
+    let mut params = Params::new();
+    for a in &mat.params {
+        let (name, value) = Params::parse_assignment(a)
+            .map_err(|e| CliError::input(culprit(&format!("--param: {e}"))))?;
+        params.insert(&name, value);
+    }
+    registry
+        .resolve(&mat.name)
+        .and_then(|factory| factory.create_f64(params))
+        .map_err(|e| CliError::input(culprit(&e)))
+}
+
 /// One computed column.
 struct Column {
     label: String,
@@ -209,18 +230,7 @@ pub fn run(args: CurvesArgs) -> Result<(), CliError> {
 
     let mut columns = Vec::new();
     for (k, mat) in args.materials.iter().enumerate() {
-        let culprit =
-            |e: &dyn std::fmt::Display| format!("material {} (`{}`): {e}", k + 1, mat.name);
-        let mut params = Params::new();
-        for a in &mat.params {
-            let (name, value) = Params::parse_assignment(a)
-                .map_err(|e| CliError::input(culprit(&format!("--param: {e}"))))?;
-            params.insert(&name, value);
-        }
-        let law = registry
-            .resolve(&mat.name)
-            .and_then(|factory| factory.create_f64(params))
-            .map_err(|e| CliError::input(culprit(&e)))?;
+        let law = create_law(&mut registry, k, mat)?;
         let label = mat.label.clone().unwrap_or_else(|| mat.name.clone());
         let values = curve(law.as_ref(), mode, measure, &stretches);
         for (s, v) in stretches.iter().zip(&values) {

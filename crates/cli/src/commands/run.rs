@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use deform_core::output::{RunOutput, StopReason};
+use deform_core::output::{RunOutput, StopReason, Summary};
 use deform_core::scene::Scene;
 
 use crate::progress::Progress;
@@ -17,7 +17,7 @@ pub const DEFAULT_SCENE: &str = include_str!("../../../../scenes/jelly_drop.toml
 pub const DEFAULT_SCENE_NAME: &str = "jelly_drop.toml";
 
 /// Arguments of `deform run`.
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Default)]
 pub struct RunArgs {
     /// Scene file (TOML). Without one, the built-in default scene (a jelly cube dropped
     /// on the ground, `scenes/jelly_drop.toml`) runs.
@@ -57,6 +57,24 @@ pub fn load_scene(path: Option<&Path>) -> Result<(Scene, String), CliError> {
 
 /// Runs a scene to its end time (or until Ctrl-C or a failed step).
 pub fn run(args: RunArgs) -> Result<(), CliError> {
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // A second Ctrl-C ends the process at once.
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+    run_scene(args, &interrupted).map(|_| ())
+}
+
+/// `deform run` without the Ctrl-C handler: the run stops at the next step once
+/// `interrupted` is set (a caller that is not the command line sets it, e.g. the Python
+/// package on KeyboardInterrupt). Returns the summary written to `summary.json`; errors
+/// carry the command line's messages.
+pub fn run_scene(args: RunArgs, interrupted: &AtomicBool) -> Result<Summary, CliError> {
     let (scene, name) = load_scene(args.scene.as_deref())?;
     let threads = match args.threads.or(scene.simulation.threads) {
         Some(0) => return Err(CliError::input("--threads must be at least 1")),
@@ -85,17 +103,6 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
     let dir = args.out.clone().unwrap_or_else(|| scene.output.dir.clone());
     let mut out = RunOutput::create(&dir, &scene.output.fields, &scene.extra_series_columns())
         .map_err(CliError::run)?;
-
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // A second Ctrl-C ends the process at once.
-        let _ = ctrlc::set_handler(move || {
-            if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-    }
 
     let mut progress = Progress::new(args.quiet);
     progress.println(&format!(
@@ -126,7 +133,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
                 &mut out,
                 &info,
                 &mut progress,
-                &interrupted,
+                interrupted,
             )
         })
         .map_err(CliError::run)?;
@@ -166,5 +173,5 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
             dir.display()
         )));
     }
-    Ok(())
+    Ok(outcome.summary)
 }

@@ -1,0 +1,14 @@
+//! The library behind the `deform` binary: each subcommand's implementation
+//! (`commands`), the step loop that writes a run's files (`driver`), and the error type
+//! that carries the exit code. `main.rs` only parses arguments; other front ends (the
+//! Python package in `python/`) call the same functions, so they print and write
+//! exactly what the command line does. It knows no physics.
+
+pub mod build;
+pub mod commands;
+pub mod driver;
+mod error;
+pub mod progress;
+mod validate;
+
+pub use error::CliError;
