@@ -11,7 +11,10 @@ VENV=target/pyenv
 "$PY" --version
 rm -rf "$VENV"
 "$PY" -m venv "$VENV"
-cargo build --release -p deform-cli
+# The `deform` binary the tests compare with. The same build as `cargo test --workspace
+# --release` (nothing to do after it; a narrower `cargo build -p deform-cli` would
+# resolve other features and rebuild the dependencies).
+cargo test --workspace --release --no-run
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "./python[test]"
 export DEFORM_BIN="$PWD/target/release/deform"
 # Ray: no usage reporting, and no dashboard in the tests (ray.init in test_sweep.py).

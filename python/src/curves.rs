@@ -69,7 +69,12 @@ pub fn curves<'py>(
                 .load_plugin(lib)
                 .map_err(|e| errors::raise(errors::Kind::Material, errors::message(&e)))?;
         }
-        let law = create_law(&mut registry, 0, &arg).map_err(errors::cli_error)?;
+        // Every error of create_law is about the model or its parameters.
+        let law = create_law(&mut registry, 0, &arg).map_err(|e| {
+            let line = e.report();
+            let text = line.strip_prefix("error: ").unwrap_or(&line).to_string();
+            errors::raise(errors::Kind::Material, text)
+        })?;
         Ok(curve(law.as_ref(), mode, measure, &stretches))
     })?;
     let out: Vec<f64> = values.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect();

@@ -44,7 +44,7 @@ def cli(deform_bin: str, *args: str, check: bool = True) -> subprocess.Completed
 def _digits(x: float) -> tuple[bool, str, int]:
     """Sign, the shortest round-trip digits (no trailing zeros) and the exponent of
     the last digit, from Python's repr (the same shortest digits Rust prints)."""
-    sign, digits, exp = Decimal(repr(x)).as_tuple()
+    sign, digits, exp = Decimal(repr(float(x))).as_tuple()
     d = "".join(map(str, digits))
     stripped = d.rstrip("0")
     if not stripped:

@@ -37,10 +37,10 @@ def test_curves_equal_the_command_line(deform_bin, model, params, mode, stress):
 
 
 def test_failed_points_are_nan_where_the_cli_leaves_them_out(deform_bin):
-    # StVK in uniaxial compression: below some stretch the lateral solve has no
+    # StVK in uniaxial tension: beyond a stretch of about 3.2 the lateral solve has no
     # solution; the command line names each omitted stretch on stderr.
     args = ["curves", "--material", "stvk", "--param", "mu=100", "--param", "lambda=27.78"]
-    p = cli(deform_bin, *args, "--stretch", "0.05:1.0:0.05")
+    p = cli(deform_bin, *args, "--stretch", "2.0:6.0:0.1")
     listed = [float(line.split(",")[0]) for line in p.stdout.splitlines()[1:]]
     omitted = [
         float(line.split("stretch ")[1].split(" omitted")[0])

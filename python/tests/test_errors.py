@@ -135,7 +135,8 @@ velocity = [40.0, 0.0, 0.0]""",
     assert "stable limit" in ours
     with pytest.raises(deform.StepError) as e2:
         deform.run(path, out=str(tmp_path / "o2"))
-    assert str(e2.value) == p.stderr.strip().splitlines()[-1][len("error: ") :]
+    cli_line = p.stderr.strip().splitlines()[-1][len("error: ") :]
+    assert str(e2.value) == cli_line.replace(str(tmp_path / "o"), str(tmp_path / "o2"))
 
 
 def test_negative_step_count_is_a_value_error(pinch_scene):
