@@ -12,7 +12,7 @@ from .base import DeformEnv
 
 
 class PinchLift(DeformEnv):
-    """Grip the 5 cm dough ball of ``pinch_coarse`` (2,424 particles) between the two
+    """Grip the 5 cm dough ball of ``pinch_coarse`` (2,448 particles) between the two
     fingers and lift it by ``lift_target`` (default 1 cm).
 
     Tools: ``left_finger``, ``right_finger`` (action: their velocities, up to

@@ -12,7 +12,7 @@ from .base import DeformEnv
 
 class Stretch(DeformEnv):
     """Stretch the rubber band of ``band_coarse`` (a torus of 3 cm centre-line radius
-    in the x-z plane, 2,664 particles) with the two pegs inside it until its width
+    in the x-z plane, 2,720 particles) with the two pegs inside it until its width
     along x is ``target`` (default 1.3) times the width at rest.
 
     Tools: ``left_peg``, ``right_peg`` (vertical cylinders; action: their velocities,
