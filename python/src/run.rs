@@ -26,6 +26,8 @@ use crate::errors;
 /// Raises :class:`SceneError` / :class:`MaterialError` for bad input (where the
 /// command line exits with code 2) and :class:`StepError` for a run that started
 /// and failed (exit code 1), with the command line's message.
+// `..Default::default()` keeps this call valid when `deform run` gains options.
+#[allow(clippy::needless_update)]
 #[pyfunction]
 #[pyo3(signature = (scene, out=None, *, threads=None, checkpoint_every=None, resume=None, quiet=true))]
 pub fn run(

@@ -19,6 +19,9 @@ use pyo3::types::{PyBytes, PyDict, PyTuple};
 use crate::arrays;
 use crate::errors::{self, guarded, sim_error, StepError};
 
+/// Two (3,) float64 arrays: (force, torque) or (position, rotation vector).
+type Pair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// The worker threads a simulation steps on.
 #[derive(Clone)]
 struct Pool {
@@ -290,11 +293,7 @@ impl Simulation {
 
     /// The tool's pose now: ``(position, rotation_vector)``, two (3,) float64 arrays
     /// (m; axis × angle, rad).
-    fn tool_pose<'py>(
-        &self,
-        py: Python<'py>,
-        name: &str,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn tool_pose<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Pair<'py>> {
         let tool = self.tool(name)?;
         let pose = self.sim.tool_pose(tool).map_err(sim_error)?;
         let r = pose.orientation.scaled_axis();
@@ -308,11 +307,7 @@ impl Simulation {
     /// two (3,) float64 arrays (N; N m about the tool's reference point): what a
     /// wrist force/torque sensor reads. Zero before the first step. ``series.csv``
     /// of ``deform run`` has the opposite sign (the force on the material).
-    fn tool_wrench<'py>(
-        &self,
-        py: Python<'py>,
-        name: &str,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn tool_wrench<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Pair<'py>> {
         let w = self.sim.tool_wrench(self.tool(name)?);
         Ok((arrays::vec3(py, w.force), arrays::vec3(py, w.torque)))
     }
