@@ -56,6 +56,17 @@ pub enum Precision {
     F32,
 }
 
+/// Where a solver runs (`[simulation] device`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Device {
+    /// The CPU solvers (default).
+    #[default]
+    Cpu,
+    /// The GPU backend of the MPM solver (`deform-mpm-gpu`, f32).
+    Gpu,
+}
+
 /// `[simulation]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Simulation {
@@ -77,6 +88,12 @@ pub struct Simulation {
     /// (the CFL limit at `cfl`), whatever `dt` says; the run reports its real-time
     /// factor (`docs/robotics.md`).
     pub realtime: bool,
+    /// Device (default CPU); `deform run --device` overrides it.
+    pub device: Device,
+    /// Where `precision` is written, if it is (the GPU refuses an explicit f64 there).
+    pub precision_at: Option<Location>,
+    /// Where `device` is written, if it is.
+    pub device_at: Option<Location>,
 }
 
 /// MPM interpolation kernel.
@@ -215,6 +232,21 @@ pub struct MaterialSpec {
 }
 
 impl MaterialSpec {
+    /// Where the material's `model` (or `plugin`) is written.
+    pub fn model_location(&self) -> &Location {
+        &self.model_at
+    }
+
+    /// Where the material's table starts.
+    pub fn table_location(&self) -> &Location {
+        &self.table
+    }
+
+    /// Where parameter `name` is written, if it is.
+    pub fn param_location(&self, name: &str) -> Option<&Location> {
+        self.param_at.get(name)
+    }
+
     /// The model name to look up in the registry (for a plugin without `model`, the
     /// library's file stem).
     pub fn model_name(&self) -> String {

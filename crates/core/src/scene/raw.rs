@@ -9,7 +9,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::sph::SphSection;
-use super::{Boundary, Field, Kernel, Precision, SolverKind, Transfer, Wall};
+use super::{Boundary, Device, Field, Kernel, Precision, SolverKind, Transfer, Wall};
 use crate::material::ParamValue;
 
 pub(crate) type S<T> = Spanned<T>;
@@ -78,6 +78,7 @@ pub(crate) struct RawSimulation {
     pub threads: Option<S<i64>>,
     pub precision: Option<S<Precision>>,
     pub realtime: Option<S<bool>>,
+    pub device: Option<S<Device>>,
 }
 
 #[derive(Deserialize)]

@@ -298,6 +298,9 @@ fn simulation(ctx: &Ctx, s: &raw::RawSimulation) -> Result<Simulation, SceneErro
             .as_ref()
             .map_or(Precision::F64, |p| *p.get_ref()),
         realtime: s.realtime.as_ref().is_some_and(|r| *r.get_ref()),
+        device: s.device.as_ref().map_or(Device::Cpu, |d| *d.get_ref()),
+        precision_at: s.precision.as_ref().map(|p| ctx.loc(p.span())),
+        device_at: s.device.as_ref().map(|d| ctx.loc(d.span())),
     })
 }
 

@@ -1,0 +1,189 @@
+//! From a validated scene to a [`GpuMpmSolver`]: the CPU solver's own scene glue
+//! (`deform_mpm::scene`) builds and checks the particles, materials and colliders; this
+//! file refuses, with the scene key, what has no GPU kernel, and moves the rest over.
+
+use deform_core::material::{lame_from_params, MaterialRegistry};
+use deform_core::scene::{
+    Kernel, MaterialSource, Precision, Scene, Shape as SceneShape, SolverKind, Transfer,
+};
+use deform_materials::plastic::{von_mises, PLASTICITY};
+
+use crate::error::GpuError;
+use crate::layout::{Footprint, MAX_COLLIDERS};
+use crate::solver::{GpuLaw, GpuMpmSolver};
+
+/// Laws with a GPU kernel, by the names users type.
+pub const GPU_LAWS: &[&str] = &["fixed-corotated"];
+
+fn unsupported(
+    location: impl ToString,
+    key: impl Into<String>,
+    what: impl Into<String>,
+) -> GpuError {
+    GpuError::Unsupported {
+        location: location.to_string(),
+        key: key.into(),
+        what: what.into(),
+    }
+}
+
+/// The GPU kernel of each material, or the refusal naming the scene key.
+pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
+    scene
+        .materials
+        .iter()
+        .map(|m| {
+            let model = m.model_name();
+            let key = format!("material.{}.model", m.name);
+            if matches!(m.source, MaterialSource::Plugin { .. }) {
+                return Err(unsupported(
+                    m.model_location(),
+                    key,
+                    format!(
+                        "the plugin law `{model}` has no GPU kernel (GPU laws: {})",
+                        GPU_LAWS.join(", ")
+                    ),
+                ));
+            }
+            if model != "fixed-corotated" {
+                return Err(unsupported(
+                    m.model_location(),
+                    key,
+                    format!(
+                        "the law `{model}` has no GPU kernel (GPU laws: {})",
+                        GPU_LAWS.join(", ")
+                    ),
+                ));
+            }
+            let mut p = m.params.clone();
+            let bad = |e: deform_core::material::MaterialError| {
+                unsupported(
+                    m.table_location(),
+                    format!("material.{}", m.name),
+                    e.to_string(),
+                )
+            };
+            let (mu, lambda) = lame_from_params(&model, &mut p).map_err(bad)?;
+            p.take_spec(&model, &deform_core::material::DENSITY)
+                .map_err(bad)?;
+            let plastic_at = m
+                .param_location(PLASTICITY)
+                .unwrap_or(m.table_location())
+                .clone();
+            let von_mises = match p.take_text(PLASTICITY).map_err(bad)?.as_deref() {
+                None => None,
+                Some(von_mises::NAME) => {
+                    let v =
+                        von_mises::VonMises::<f64>::from_params(&model, mu, &mut p).map_err(bad)?;
+                    Some((v.yield_stress, v.hardening))
+                }
+                Some(other) => return Err(unsupported(
+                    plastic_at,
+                    format!("material.{}.plasticity", m.name),
+                    format!(
+                        "the plastic return `{other}` has no GPU kernel (GPU returns: von-mises)"
+                    ),
+                )),
+            };
+            if let Some((name, _)) = p.iter().next() {
+                let at = m.param_location(name).unwrap_or(m.table_location());
+                return Err(unsupported(
+                    at,
+                    format!("material.{}.{name}", m.name),
+                    format!("`{name}` has no GPU kernel"),
+                ));
+            }
+            Ok(GpuLaw::FixedCorotated {
+                mu,
+                lambda,
+                von_mises,
+            })
+        })
+        .collect()
+}
+
+/// Everything in `scene` the GPU solver cannot run, as the first refusal.
+pub fn check_scene(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
+    let file = &scene.origin;
+    let sim = &scene.simulation;
+    let at = |l: &Option<deform_core::scene::Location>| {
+        l.as_ref().map_or(file.clone(), |l| l.to_string())
+    };
+    if sim.solver == SolverKind::Sph {
+        return Err(unsupported(
+            at(&sim.device_at),
+            "simulation.solver",
+            "SPH has no GPU backend (the GPU runs MPM scenes)",
+        ));
+    }
+    if sim.precision == Precision::F64 && sim.precision_at.is_some() {
+        return Err(unsupported(
+            at(&sim.precision_at),
+            "simulation.precision",
+            "the GPU solver computes in f32; remove the key or set precision = \"f32\"",
+        ));
+    }
+    let m = scene
+        .mpm
+        .as_ref()
+        .ok_or_else(|| unsupported(file, "mpm", "the scene has no [mpm] table"))?;
+    if m.kernel != Kernel::Quadratic {
+        return Err(unsupported(
+            file,
+            "mpm.kernel",
+            "only the quadratic kernel runs on the GPU",
+        ));
+    }
+    if m.transfer != Transfer::Apic {
+        return Err(unsupported(
+            file,
+            "mpm.transfer",
+            "only APIC runs on the GPU",
+        ));
+    }
+    if scene.colliders.len() > MAX_COLLIDERS {
+        return Err(unsupported(
+            file,
+            "collider",
+            format!(
+                "{} colliders; the GPU solver takes at most {MAX_COLLIDERS}",
+                scene.colliders.len()
+            ),
+        ));
+    }
+    for c in &scene.colliders {
+        if matches!(c.shape, SceneShape::Mesh { .. }) {
+            return Err(unsupported(
+                file,
+                format!("collider.{}.shape", c.name),
+                "mesh colliders (signed distance fields) have no GPU kernel yet",
+            ));
+        }
+    }
+    if let Some(p) = scene.probes.first() {
+        return Err(unsupported(
+            file,
+            format!("probe.{}", p.name),
+            "probes have no GPU kernel yet",
+        ));
+    }
+    gpu_laws(scene)
+}
+
+/// Builds the GPU solver for `scene` (materials from `registry`).
+pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<GpuMpmSolver, GpuError> {
+    let laws = check_scene(scene)?;
+    let cpu = deform_mpm::scene::build_typed::<f32>(scene, registry)?;
+    GpuMpmSolver::from_cpu(&cpu, &laws, &scene.origin)
+}
+
+/// The GPU buffers `scene` needs with `particles` particles.
+pub fn footprint(scene: &Scene, particles: u64) -> Result<Footprint, GpuError> {
+    let p = deform_mpm::scene::params(scene)?;
+    let side = (p.cells().iter().copied().max().unwrap_or(1) + 3) as u64;
+    Ok(Footprint {
+        particles,
+        nodes: side * side * side,
+        colliders: scene.colliders.len() as u64,
+    })
+}
