@@ -2,7 +2,7 @@
 //! the scene's plugins) and the solver the scene asks for.
 
 use deform_core::material::MaterialRegistry;
-use deform_core::scene::{Scene, SolverKind};
+use deform_core::scene::{Device, Scene, SolverKind};
 use deform_core::solver::Solver;
 
 use crate::CliError;
@@ -15,8 +15,13 @@ pub fn registry(scene: &Scene) -> Result<MaterialRegistry, CliError> {
     Ok(registry)
 }
 
-/// Builds the scene's solver.
+/// Builds the scene's solver (on the device `[simulation] device` names).
 pub fn solver(scene: &Scene, registry: &MaterialRegistry) -> Result<Box<dyn Solver>, CliError> {
+    if scene.simulation.device == Device::Gpu {
+        return deform_mpm_gpu::scene::build(scene, registry)
+            .map(|s| Box::new(s) as Box<dyn Solver>)
+            .map_err(CliError::input);
+    }
     match scene.simulation.solver {
         SolverKind::Mpm => deform_mpm::scene::build(scene, registry).map_err(CliError::input),
         SolverKind::Sph => deform_sph::scene::build(scene, registry)

@@ -34,6 +34,16 @@ pub struct BenchArgs {
     /// Finest SPH bar resolution (particles along L) of the sweep.
     #[arg(long, default_value_t = 160)]
     pub sph_max_particles: usize,
+    /// `gpu`: the GPU benchmark instead (`docs/gpu.md`): bench cube big, the 128³ cube
+    /// and the gripper pinch on the GPU beside the CPU f32 solver.
+    #[arg(long, value_enum, value_name = "DEVICE")]
+    pub device: Option<crate::commands::run::DeviceArg>,
+    /// With `--device gpu`: timed steps per cube on the GPU (after 50 warm-up steps).
+    #[arg(long, default_value_t = 1000)]
+    pub gpu_steps: usize,
+    /// With `--device gpu`: timed steps per cube on the CPU f32 solver.
+    #[arg(long, default_value_t = 100)]
+    pub cpu_steps: usize,
 }
 
 /// One sweep point.
@@ -50,6 +60,9 @@ struct SweepPoint {
 
 /// Runs the sweep and the scaling study, prints tables, writes the files.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
+    if args.device == Some(crate::commands::run::DeviceArg::Gpu) {
+        return crate::validate::gpu_bench::run(&args.out, args.gpu_steps, args.cpu_steps);
+    }
     let t0 = Instant::now();
     let mut sweep = Vec::new();
     let mut cells = vec![20usize];

@@ -15,6 +15,10 @@ use crate::{build, CliError};
 pub struct CheckArgs {
     /// Scene file (TOML).
     pub scene: PathBuf,
+    /// Check for this device instead of the scene's `[simulation] device` (`gpu` names
+    /// the adapter, its limits and whether the scene fits).
+    #[arg(long, value_enum, value_name = "DEVICE")]
+    pub device: Option<crate::commands::run::DeviceArg>,
 }
 
 /// Bytes of solver state per particle (position, velocity, affine C, F, mass, rest
@@ -39,7 +43,8 @@ fn norm(v: [f64; 3]) -> f64 {
 
 /// Validates and reports.
 pub fn run(args: CheckArgs) -> Result<(), CliError> {
-    let scene = Scene::load(&args.scene).map_err(CliError::input)?;
+    let mut scene = Scene::load(&args.scene).map_err(CliError::input)?;
+    crate::commands::run::select_device(&mut scene, args.device);
     let registry = build::registry(&scene)?;
     let laws = scene
         .resolve_materials::<f64>(&registry)
@@ -271,6 +276,9 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             p.region.bounding_box().unwrap_or_default()
         );
     }
+    if scene.simulation.device == deform_core::scene::Device::Gpu {
+        gpu_report(&scene, particles)?;
+    }
     if warnings.is_empty() {
         println!("ok");
     } else {
@@ -279,4 +287,40 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// The GPU section: the scene's refusals, the adapter, its limits and the footprint.
+fn gpu_report(scene: &Scene, particles: u64) -> Result<(), CliError> {
+    deform_mpm_gpu::scene::check_scene(scene).map_err(CliError::input)?;
+    let a = deform_mpm_gpu::probe_adapter().map_err(CliError::input)?;
+    println!(
+        "gpu: adapter `{}` ({}, {}, driver {})",
+        a.name, a.backend, a.device_type, a.driver
+    );
+    println!(
+        "  limits: maxStorageBufferBindingSize {}, maxBufferSize {}, maxStorageBuffersPerShaderStage {}, maxComputeInvocationsPerWorkgroup {}, maxComputeWorkgroupsPerDimension {}",
+        human_bytes(a.max_storage_buffer_binding_size as f64),
+        human_bytes(a.max_buffer_size as f64),
+        a.max_storage_buffers_per_shader_stage,
+        a.max_compute_invocations_per_workgroup,
+        a.max_compute_workgroups_per_dimension
+    );
+    let f = deform_mpm_gpu::scene::footprint(scene, particles).map_err(CliError::input)?;
+    println!(
+        "  footprint: {} particles, {} grid nodes, {} in all, largest buffer {}",
+        f.particles,
+        f.nodes,
+        human_bytes(f.total_bytes() as f64),
+        human_bytes(f.largest_buffer() as f64)
+    );
+    match a.does_not_fit(&f) {
+        None => {
+            println!("  fits: yes (wgpu reports no memory size; the device's allocation is checked when the run starts)");
+            Ok(())
+        }
+        Some(why) => Err(CliError::input(format!(
+            "{}: `mpm.dx`: the scene does not fit on `{}`: {why}",
+            scene.origin, a.name
+        ))),
+    }
 }

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use deform_core::output::{RunOutput, StopReason};
-use deform_core::scene::Scene;
+use deform_core::scene::{Device, Precision, Scene};
 
 use crate::progress::Progress;
 use crate::{build, driver, CliError};
@@ -39,6 +39,36 @@ pub struct RunArgs {
     /// bit-identically to a run that never stopped.
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
+    /// Where to run, overriding the scene's `[simulation] device`: `cpu`, or `gpu` (the
+    /// MPM solver in f32 on a Vulkan/Metal/DX12 adapter, `docs/gpu.md`).
+    #[arg(long, value_enum, value_name = "DEVICE")]
+    pub device: Option<DeviceArg>,
+}
+
+/// `--device`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceArg {
+    /// The CPU solvers.
+    Cpu,
+    /// The GPU backend of the MPM solver.
+    Gpu,
+}
+
+impl DeviceArg {
+    /// The scene's value.
+    pub fn device(self) -> Device {
+        match self {
+            DeviceArg::Cpu => Device::Cpu,
+            DeviceArg::Gpu => Device::Gpu,
+        }
+    }
+}
+
+/// Applies `--device` to the scene; on the GPU the run is f32 (`summary.json` says so).
+pub fn select_device(scene: &mut Scene, device: Option<DeviceArg>) {
+    if let Some(d) = device {
+        scene.simulation.device = d.device();
+    }
 }
 
 /// Loads the scene file, or the built-in default: (scene, name for messages).
@@ -57,7 +87,8 @@ pub fn load_scene(path: Option<&Path>) -> Result<(Scene, String), CliError> {
 
 /// Runs a scene to its end time (or until Ctrl-C or a failed step).
 pub fn run(args: RunArgs) -> Result<(), CliError> {
-    let (scene, name) = load_scene(args.scene.as_deref())?;
+    let (mut scene, name) = load_scene(args.scene.as_deref())?;
+    select_device(&mut scene, args.device);
     let threads = match args.threads.or(scene.simulation.threads) {
         Some(0) => return Err(CliError::input("--threads must be at least 1")),
         Some(n) => n,
@@ -69,6 +100,10 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         .map_err(|e| CliError::run(format!("cannot start {threads} worker threads: {e}")))?;
     let registry = build::registry(&scene)?;
     let mut solver = pool.install(|| build::solver(&scene, &registry))?;
+    if scene.simulation.device == Device::Gpu {
+        // The GPU refused an explicit f64 above; it computes in f32.
+        scene.simulation.precision = Precision::F32;
+    }
     if let Some(every) = args.checkpoint_every {
         if !(every.is_finite() && every > 0.0) {
             return Err(CliError::input(format!(

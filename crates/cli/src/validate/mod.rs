@@ -7,6 +7,7 @@ pub mod bar_wave;
 pub mod compression;
 pub mod conservation;
 pub mod free_fall;
+pub mod gpu_bench;
 pub mod homogeneous_stretch;
 pub mod plot;
 pub mod report;
