@@ -77,13 +77,15 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
                         von_mises::VonMises::<f64>::from_params(&model, mu, &mut p).map_err(bad)?;
                     Some((v.yield_stress, v.hardening))
                 }
-                Some(other) => return Err(unsupported(
-                    plastic_at,
-                    format!("material.{}.plasticity", m.name),
-                    format!(
+                Some(other) => {
+                    return Err(unsupported(
+                        plastic_at,
+                        format!("material.{}.plasticity", m.name),
+                        format!(
                         "the plastic return `{other}` has no GPU kernel (GPU returns: von-mises)"
                     ),
-                )),
+                    ))
+                }
             };
             if let Some((name, _)) = p.iter().next() {
                 let at = m.param_location(name).unwrap_or(m.table_location());
