@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use deform_core::output::{RunOutput, StopReason, Summary, ToolSurfaces};
-use deform_core::scene::Scene;
+use deform_core::scene::{Device, Precision, Scene};
 
 use crate::progress::Progress;
 use crate::{build, driver, CliError};
@@ -46,6 +46,36 @@ pub struct RunArgs {
     /// into a directory holding frames, series.csv or summary.json refuses to start).
     #[arg(long)]
     pub force: bool,
+    /// Where to run, overriding the scene's `[simulation] device`: `cpu`, or `gpu` (the
+    /// MPM solver in f32 on a Vulkan/Metal/DX12 adapter, `docs/gpu.md`).
+    #[arg(long, value_enum, value_name = "DEVICE")]
+    pub device: Option<DeviceArg>,
+}
+
+/// `--device`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceArg {
+    /// The CPU solvers.
+    Cpu,
+    /// The GPU backend of the MPM solver.
+    Gpu,
+}
+
+impl DeviceArg {
+    /// The scene's value.
+    pub fn device(self) -> Device {
+        match self {
+            DeviceArg::Cpu => Device::Cpu,
+            DeviceArg::Gpu => Device::Gpu,
+        }
+    }
+}
+
+/// Applies `--device` to the scene; on the GPU the run is f32 (`summary.json` says so).
+pub fn select_device(scene: &mut Scene, device: Option<DeviceArg>) {
+    if let Some(d) = device {
+        scene.simulation.device = d.device();
+    }
 }
 
 /// Loads the scene file, or the built-in default: (scene, name for messages).
@@ -84,7 +114,8 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
 /// package on KeyboardInterrupt). Returns the summary written to `summary.json`; errors
 /// carry the command line's messages.
 pub fn run_scene(args: RunArgs, interrupted: &AtomicBool) -> Result<Summary, CliError> {
-    let (scene, name) = load_scene(args.scene.as_deref())?;
+    let (mut scene, name) = load_scene(args.scene.as_deref())?;
+    select_device(&mut scene, args.device);
     let threads = match args.threads.or(scene.simulation.threads) {
         Some(0) => return Err(CliError::input("--threads must be at least 1")),
         Some(n) => n,
@@ -99,6 +130,10 @@ pub fn run_scene(args: RunArgs, interrupted: &AtomicBool) -> Result<Summary, Cli
     super::check::check_size(&scene)?;
     let registry = build::registry(&scene)?;
     let mut solver = pool.install(|| build::solver(&scene, &registry))?;
+    if scene.simulation.device == Device::Gpu {
+        // The GPU refused an explicit f64 above; it computes in f32.
+        scene.simulation.precision = Precision::F32;
+    }
     if let Some(every) = args.checkpoint_every {
         if !(every.is_finite() && every > 0.0) {
             return Err(CliError::input(format!(

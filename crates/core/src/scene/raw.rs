@@ -9,7 +9,9 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::sph::SphSection;
-use super::{Boundary, Field, Kernel, Precision, SolverKind, ToolContact, Transfer, Wall};
+use super::{
+    Boundary, Device, Field, Kernel, Precision, SolverKind, ToolContact, Transfer, Wall,
+};
 use crate::material::ParamValue;
 
 pub(crate) type S<T> = Spanned<T>;
@@ -79,6 +81,7 @@ pub(crate) struct RawSimulation {
     pub precision: Option<S<Precision>>,
     pub realtime: Option<S<bool>>,
     pub must_stay_whole: Option<S<bool>>,
+    pub device: Option<S<Device>>,
 }
 
 #[derive(Deserialize)]
