@@ -4,7 +4,8 @@
 
 use deform_core::material::{lame_from_params, MaterialRegistry};
 use deform_core::scene::{
-    Kernel, MaterialSource, Precision, Scene, Shape as SceneShape, SolverKind, Transfer,
+    Kernel, MaterialSource, Precision, Scene, Shape as SceneShape, SolverKind, ToolContact,
+    Transfer,
 };
 use deform_materials::plastic::{von_mises, PLASTICITY};
 
@@ -134,6 +135,13 @@ pub fn check_scene(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
             file,
             "mpm.kernel",
             "only the quadratic kernel runs on the GPU",
+        ));
+    }
+    if m.tool_contact != ToolContact::Grid {
+        return Err(unsupported(
+            file,
+            "mpm.tool_contact",
+            "the particle tool contact has no GPU kernel yet (the GPU runs tool_contact = \"grid\")",
         ));
     }
     if m.transfer != Transfer::Apic {

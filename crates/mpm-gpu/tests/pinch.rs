@@ -26,7 +26,9 @@ fn pinch_grip_force_trace_matches_the_cpu_f32_solver() {
         eprintln!("skipping the GPU test: {e}");
         return;
     }
-    let scene = Scene::parse(PINCH, "gripper_pinch_dough.toml").unwrap();
+    // The GPU runs the grid tool contact (the particle contact has no kernel yet).
+    let text = PINCH.replace("tool_contact = \"particle\"", "tool_contact = \"grid\"");
+    let scene = Scene::parse(&text, "gripper_pinch_dough.toml").unwrap();
     let registry = deform_materials::registry();
     let mut g = deform_mpm_gpu::scene::build(&scene, &registry).expect("gpu");
     let mut c = deform_mpm::scene::build_typed::<f32>(&scene, &registry).expect("cpu");

@@ -58,8 +58,9 @@ fn a_law_without_gpu_kernel_is_refused_by_name() {
 
 #[test]
 fn a_plastic_return_without_gpu_kernel_is_refused() {
-    let pinch = include_str!("../../../scenes/gripper_pinch_dough.toml");
-    let scene = Scene::parse(pinch, "pinch.toml").unwrap();
+    let shipped = include_str!("../../../scenes/gripper_pinch_dough.toml");
+    let pinch = shipped.replace("tool_contact = \"particle\"", "tool_contact = \"grid\"");
+    let scene = Scene::parse(&pinch, "pinch.toml").unwrap();
     assert!(
         deform_mpm_gpu::scene::check_scene(&scene).is_ok(),
         "von Mises runs on the GPU"
@@ -71,6 +72,16 @@ fn a_plastic_return_without_gpu_kernel_is_refused() {
         "{e}"
     );
     assert!(e.starts_with("scene.toml:"), "{e}");
+}
+
+#[test]
+fn the_particle_tool_contact_is_refused() {
+    let shipped = include_str!("../../../scenes/gripper_pinch_dough.toml");
+    let e = refusal(shipped);
+    assert!(
+        e.contains("`mpm.tool_contact`") && e.contains("no GPU kernel"),
+        "{e}"
+    );
 }
 
 #[test]

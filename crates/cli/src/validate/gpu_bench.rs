@@ -73,14 +73,18 @@ fn pinch(solver: &mut dyn Solver, end_time: f64, series: bool) -> Result<(usize,
 
 fn pinch_row(device: &str, series: bool) -> Row {
     let case = if series {
-        "gripper_pinch_dough, series every step"
+        "gripper_pinch_dough (grid tool contact), series every step"
     } else {
-        "gripper_pinch_dough, no series"
+        "gripper_pinch_dough (grid tool contact), no series"
     };
-    let text = PINCH.replace(
-        "wall = \"separate\"\n",
-        "wall = \"separate\"\nparticle_pushout = false\n",
-    );
+    // The GPU has no kernel of the particle tool contact the shipped scene uses: both
+    // devices run the grid contact, so the rows compare the same physics.
+    let text = PINCH
+        .replace("tool_contact = \"particle\"", "tool_contact = \"grid\"")
+        .replace(
+            "wall = \"separate\"\n",
+            "wall = \"separate\"\nparticle_pushout = false\n",
+        );
     let end = 0.09;
     let r = bench::solver(&text, "gripper_pinch_dough.toml", device == "gpu").and_then(|mut s| {
         let n = s.particle_count();
