@@ -9,9 +9,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::sph::SphSection;
-use super::{
-    Boundary, Device, Field, Kernel, Precision, SolverKind, ToolContact, Transfer, Wall,
-};
+use super::{Boundary, Device, Field, Kernel, Precision, SolverKind, ToolContact, Transfer, Wall};
 use crate::material::ParamValue;
 
 pub(crate) type S<T> = Spanned<T>;
