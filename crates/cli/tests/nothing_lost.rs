@@ -297,15 +297,15 @@ fn a_second_ctrl_c_leaves_whole_files_and_no_temporaries() {
 #[test]
 fn a_scene_too_big_for_the_ids_or_the_memory_is_refused_before_allocating() {
     let dir = scratch("too-big");
-    // dx = 2 mm (a grid the scene check accepts), 20 or 6 particles per cell and axis:
-    // 2000³ = 8e9 particles (beyond u32), 600³ = 2.2e8 (about 71 GB).
+    // dx = 1.5 mm (a grid the scene check accepts), 16 or 12 particles per cell and
+    // axis: 9.7e9 particles (beyond u32), 4.1e9 (within u32, about 1260 GiB).
     for (ppc, needle) in [
-        ("20", "more than the limit of 4294967295"),
-        ("6", "available"),
+        ("16", "more than the limit of 4294967295"),
+        ("12", "available"),
     ] {
         let p = jelly(&dir, "0.1");
         let t = std::fs::read_to_string(&p).unwrap();
-        let t = replace(&t, "dx = 0.0208333333333333", "dx = 0.002");
+        let t = replace(&t, "dx = 0.0208333333333333", "dx = 0.0015");
         let t = replace(
             &t,
             "particles_per_cell = 2",
