@@ -108,9 +108,13 @@ impl UmatLibrary {
         if !path.is_file() {
             return Err(err("no such file".into()));
         }
+        // Absolute, so that dlopen opens this file and never searches the library path
+        // for a bare name (docs/plugins.md).
+        let absolute = std::path::absolute(path)
+            .map_err(|e| err(format!("cannot make the path absolute: {e}")))?;
         // SAFETY: loading runs the library's initialisers; the user named this file as
         // their UMAT (trusted code, docs/plugins.md).
-        let lib = unsafe { libloading::Library::new(path) }
+        let lib = unsafe { libloading::Library::new(&absolute) }
             .map_err(|e| err(format!("cannot load as a shared library: {e}")))?;
         for symbol in ["umat_", "umat"] {
             let name = format!("{symbol}\0");
