@@ -112,3 +112,46 @@ fn umat_scene_errors_are_located() {
         );
     }
 }
+
+/// A bare `plugin = "libumat.so"` is the file in the scene's folder (here the current
+/// directory), never one that `dlopen` would find by searching: with the faulty UMAT
+/// (zero stress at these strains) under the same name on `LD_LIBRARY_PATH`, the run
+/// equals the run of the neo-Hookean UMAT named by its absolute path.
+#[test]
+fn a_bare_umat_name_is_the_file_beside_the_scene_not_a_search() {
+    if !cfg!(target_os = "linux") {
+        return;
+    }
+    let Some(lib) = umat_lib() else { return };
+    let faulty = deform_native_plugins::umat_faulty().expect("built with the neo-Hookean UMAT");
+    let dir = scratch("umat-bare");
+    for d in ["here", "elsewhere"] {
+        std::fs::create_dir_all(dir.join(d)).unwrap();
+    }
+    std::fs::copy(lib, dir.join("here/libumat.so")).unwrap();
+    std::fs::copy(faulty, dir.join("elsewhere/libumat.so")).unwrap();
+    let props = "props = [3.0e4, 4.0e4]\n";
+    let mut series = Vec::new();
+    for (name, plugin) in [
+        ("bare", "libumat.so".to_string()),
+        ("absolute", lib.display().to_string()),
+    ] {
+        let here = dir.join("here");
+        let material = format!("model = \"umat\"\nplugin = \"{plugin}\"\n{props}");
+        let text = replace(&scene(&material), "dir = \"out\"", &format!("dir = \"out-{name}\""));
+        std::fs::write(here.join("scene.toml"), text).unwrap();
+        let out = deform()
+            .current_dir(&here)
+            .env("LD_LIBRARY_PATH", dir.join("elsewhere"))
+            .args(["run", "scene.toml", "--quiet"])
+            .output()
+            .expect("deform runs");
+        assert!(out.status.success(), "{name}: {}", stderr(&out));
+        series.push(std::fs::read(here.join(format!("out-{name}/series.csv"))).unwrap());
+    }
+    assert!(
+        series[0] == series[1],
+        "the bare name loaded another library than the file beside the scene"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
