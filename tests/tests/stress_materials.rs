@@ -6,12 +6,13 @@
 //!
 //! What each law must give (`docs/stability.md`, `docs/materials.md`):
 //!
-//! * J > 0: Ψ, P and dP[dF] finite;
-//! * J ≤ 0 and [`Material::invertible`]: Ψ, P, dP finite (a restoring force);
-//! * J ≤ 0 and not invertible: either finite values, or the documented out-of-domain
-//!   result Ψ = +∞ with a non-finite P (the log-J laws); never a NaN energy, never −∞,
-//!   never a finite energy paired with a non-finite stress, never a panic;
-//! * plastic returns (J > 0): the projected Fe and state are finite, the equivalent
+//! * in the law's domain ([`Material::in_domain`]: J > 0, every F for an invertible law,
+//!   and Ī1 − 3 < Jm for Gent): Ψ, P and dP[dF] finite (at J ≤ 0 a restoring force);
+//! * outside it: either finite values, or the documented out-of-domain result Ψ = +∞
+//!   with a non-finite P (the log-J laws at J ≤ 0, Gent beyond its locking stretch);
+//!   never a NaN energy, never −∞, never a finite energy paired with a non-finite
+//!   stress, never a panic;
+//! * plastic returns (trial Fe in the elastic law's domain): the projected Fe and state are finite, the equivalent
 //!   plastic strain never decreases, det Fe · det Fp is kept, an exact return lands on
 //!   or inside the yield surface, a heuristic one (Bargteil) converges there when
 //!   iterated; at J ≤ 0 there is no flow (`None`).
@@ -154,7 +155,7 @@ fn check_elastic(
     if psi.is_nan() || psi == f64::NEG_INFINITY {
         return Err(format!("energy is NaN or −∞: {}", at()));
     }
-    if j > 0.0 || law.invertible() {
+    if law.in_domain(f) {
         if !all_finite {
             return Err(format!("non-finite result in the valid domain: {}", at()));
         }
@@ -194,7 +195,7 @@ fn check_elastic_f32(
     if psi.is_nan() || psi == f32::NEG_INFINITY {
         return Err(format!("energy is NaN or −∞: {}", at()));
     }
-    if j > 0.0 || law.invertible() {
+    if law.in_domain(&f32m) {
         if !(psi.is_finite() && fin(&p) && fin(&dp)) {
             // Overflow of f32 (|x| > 3.4e38) is not a defect of the law.
             let big = law64.energy_density(f).abs() > 1e37
@@ -231,6 +232,11 @@ fn check_plastic(
                 "{label}: plastic flow at det Fe = {j:e} ≤ 0 (documented: none)"
             )),
         };
+    }
+    if !law.in_domain(fe) {
+        // Beyond the elastic law's own limit (Gent's locking) the stress is not finite
+        // and the solver stops the step before any return: nothing to require here.
+        return Ok(());
     }
     let Some((mut f1, mut s1)) = ret else {
         let y = law.yield_function(fe, &state).unwrap_or(0.0);

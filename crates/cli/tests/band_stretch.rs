@@ -162,3 +162,48 @@ fn the_rule_says_where_the_default_resolution_tears_a_band_four_cells_thick() {
     assert!(at < 3.0, "{outer:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The remedy, on the same band four cells thick: five particles per cell in the loop's
+/// plane (two along the torus axis, across which the band only contracts) and the
+/// particle tool contact. The band reaches a loop stretch of 3 (outer fibre about 4.5 at
+/// the pegs, below the rule's 5) and stays in one piece at every frame; the watch is
+/// quiet. With the grid contact the same particles tear at the pegs at a loop stretch
+/// of about 1.8 (`docs/mpm.md`, "Resolution rule"): the pegs cut through the band.
+#[test]
+fn five_particles_per_cell_in_plane_and_the_particle_contact_hold_a_band_at_stretch_3() {
+    let dir = scratch("band-remedy");
+    let text = replace(BAND, "dx = 0.0015\n", "dx = 0.0015\ntool_contact = \"particle\"\n");
+    let text = replace(
+        &text,
+        "expected_stretch = 3\n",
+        "particles_per_cell = [5, 2, 5]\n",
+    );
+    // The pegs travel 2 mm further (to 0.125 s), so the loop passes λ = 3.
+    let text = replace(&text, "end_time = 0.09", "end_time = 0.125");
+    let text = replace(&text, "frame_every = 0.0025", "frame_every = 0.005");
+    let text = replace(
+        &text,
+        "{ time = 0.12, position = [0.0175, 0.015, 0.0225] }",
+        "{ time = 0.125, position = [0.0155, 0.015, 0.0225] }",
+    );
+    let text = replace(
+        &text,
+        "{ time = 0.12, position = [0.1225, 0.015, 0.0225] }",
+        "{ time = 0.125, position = [0.1245, 0.015, 0.0225] }",
+    );
+    std::fs::write(dir.join("band.toml"), text).unwrap();
+    let o = run_in(&dir, &["run", "band.toml", "--out", "out", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = read_summary(&dir.join("out"));
+    assert_eq!(s["pieces"], 1, "{s}");
+    assert!(s["first_split_time"].is_null(), "{s}");
+    let stretch = loop_stretch(&dir.join("out"));
+    let last = stretch.last().unwrap().1;
+    assert!(last >= 3.0, "the loop reached only {last:.3}: {stretch:?}");
+    // Never shorter than the frame before while the pegs pull (a tear would let it
+    // spring back).
+    for w in stretch.windows(2) {
+        assert!(w[1].1 > w[0].1 - 1e-3, "the loop shortened: {stretch:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

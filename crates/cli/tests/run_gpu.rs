@@ -77,11 +77,12 @@ fn gpu_run_writes_the_cpu_files_and_repeats_byte_for_byte() {
     let (hg, rg) = read_series(&dir.join("gpu1/series.csv"));
     assert_eq!(hc, hg, "same columns");
     assert_eq!(rc.len(), rg.len(), "same rows");
-    // Free fall (200 steps): the exact discrete answer on both.
+    // Free fall (30 steps of 1e-4 s from -1 m/s): the exact discrete answer.
     let last = rg.last().unwrap();
+    assert_eq!(last[0], 30.0, "{last:?}");
     let mass = 1000.0 * (1.0f64 / 128.0).powi(3) * 17576.0;
     assert!(
-        (last[6] / mass - (-1.0 - 200.0 * 1e-4 * 9.81)).abs() < 2e-5,
+        (last[6] / mass - (-1.0 - last[0] * 1e-4 * 9.81)).abs() < 2e-5,
         "{last:?}"
     );
     let s1 = std::fs::read(dir.join("gpu1/series.csv")).unwrap();

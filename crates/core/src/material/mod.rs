@@ -102,6 +102,14 @@ pub trait Material<T: Real>: Send + Sync {
         false
     }
 
+    /// Whether `f` lies in the law's domain, where Ψ, P and dP[dF] are finite: det F > 0,
+    /// or every F for an [`invertible`](Material::invertible) law (the default). A law
+    /// with a limit of its own narrows it (Gent: Ī1 − 3 < Jm, where the chains lock).
+    /// Outside it the law gives Ψ = +∞ with a non-finite P, and a solver stops the step.
+    fn in_domain(&self, f: &Mat3<T>) -> bool {
+        self.invertible() || f.determinant() > T::zero()
+    }
+
     /// Whether the law has a plastic return. Solvers skip the plastic pass when false.
     fn has_plasticity(&self) -> bool {
         false

@@ -66,6 +66,15 @@ impl<T: Real> Material<T> for Gent<T> {
     fn p_wave_modulus(&self) -> T {
         self.kappa + T::lit(4.0 / 3.0) * self.mu
     }
+    fn in_domain(&self, f: &Mat3<T>) -> bool {
+        let j = f.determinant();
+        if !(j > T::zero()) {
+            return false;
+        }
+        // Ī1 = J^(−2/3) tr(FᵀF), as the invariant energy computes it.
+        let i1 = j.powf(T::lit(-2.0 / 3.0)) * (f.transpose() * f).trace();
+        T::one() - (i1 - T::lit(3.0)) / self.jm > T::zero()
+    }
 }
 
 impl Gent<f64> {
@@ -115,4 +124,38 @@ pub fn create<T: Real>(mut p: Params) -> Result<Arc<dyn Material<T>>, MaterialEr
     };
     let names: Vec<&str> = PARAMS.iter().map(|s| s.name).collect();
     crate::plastic::compose_own(NAME, law, v[0], p, &names)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The domain ends where the chains lock: isochoric uniaxial stretch λ has
+    /// Ī1 − 3 = λ² + 2/λ − 3, so with Jm = 1 the limit is the root λ* = 1.8794 of
+    /// λ³ − 4λ + 2 = 0. Just below it the law is finite, just above Ψ = +∞ and P is NaN,
+    /// and `in_domain` says which side F is on; J ≤ 0 is outside.
+    #[test]
+    fn the_domain_ends_at_the_locking_stretch() {
+        let law = Gent {
+            mu: 1.0e3,
+            jm: 1.0,
+            kappa: 1.0e4,
+        };
+        // Newton on λ³ − 4λ + 2 from 2.
+        let mut l: f64 = 2.0;
+        for _ in 0..50 {
+            l -= (l * l * l - 4.0 * l + 2.0) / (3.0 * l * l - 4.0);
+        }
+        let f = |s: f64| Mat3::from_diagonal(&Vec3::new(s, 1.0 / s.sqrt(), 1.0 / s.sqrt()));
+        let inside = f(l * (1.0 - 1e-6));
+        let outside = f(l * (1.0 + 1e-6));
+        assert!(law.in_domain(&Mat3::identity()));
+        assert!(law.in_domain(&inside));
+        assert!(law.energy_density(&inside).is_finite());
+        assert!(law.first_piola(&inside).iter().all(|x| x.is_finite()));
+        assert!(!law.in_domain(&outside));
+        assert_eq!(law.energy_density(&outside), f64::INFINITY);
+        assert!(law.first_piola(&outside).iter().any(|x| x.is_nan()));
+        assert!(!law.in_domain(&-Mat3::<f64>::identity()));
+    }
 }

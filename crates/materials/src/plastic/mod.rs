@@ -113,6 +113,9 @@ impl<T: Real, E: Material<T>, P: PlasticModel<T>> Material<T> for Elastoplastic<
     fn invertible(&self) -> bool {
         self.elastic.invertible()
     }
+    fn in_domain(&self, f: &Mat3<T>) -> bool {
+        self.elastic.in_domain(f)
+    }
     fn has_plasticity(&self) -> bool {
         P::ACTIVE
     }
