@@ -31,6 +31,12 @@ fn main() {
             "umat_neo_hookean",
         ),
         (
+            "UMAT_VON_MISES",
+            "fortran/von_mises_umat.f90",
+            Lang::Fortran,
+            "umat_von_mises",
+        ),
+        (
             "UMAT_FAULTY",
             "fortran/faulty_umat.f90",
             Lang::Fortran,

@@ -71,8 +71,9 @@ pub struct RunInfo {
 }
 
 /// What the numerical-fracture watch of a scene looks at: every material without
-/// plasticity (no law of deform has a damage model, so an elastic body can only split
-/// numerically; a plastic body may neck and part), labelled with its bodies, and the
+/// plasticity or a history (no law of deform has a damage model, so an elastic body can
+/// only split numerically; a plastic body, or one of a UMAT with state variables, may
+/// neck and part), labelled with its bodies, and the
 /// link radius: one grid cell (MPM `dx`). `None` for SPH: its bodies keep their rest
 /// neighbours whatever the distance, so they cannot split (`docs/sph.md`).
 pub fn fracture_watch(
@@ -85,7 +86,7 @@ pub fn fracture_watch(
         .iter()
         .zip(laws)
         .enumerate()
-        .filter(|(_, (_, law))| !law.has_plasticity())
+        .filter(|(_, (_, law))| !law.has_plasticity() && law.history().is_none())
         .filter_map(|(i, (m, _))| {
             let bodies: Vec<String> = scene
                 .bodies

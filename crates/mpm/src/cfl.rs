@@ -27,6 +27,10 @@
 //!   c² = max_ij σ_j² (u_i ⊗ v_j) : ∂P/∂F : (u_i ⊗ v_j) / ρ₀ (nine directional
 //!   derivatives of P; at rest it is exactly M / ρ₀), which catches stiffening.
 //!
+//! For a law with a history (`history.rs`) the probe is skipped: F is the total
+//! gradient there and the law's point-wise tangent is that of its virgin state, not of
+//! the particle's; c_geo from the total F bounds the geometric effect from above.
+//!
 //! c_wave = max over materials of max(c₀, c_geo, c_probe): the limit is never looser than
 //! the rest-state limit. The same c_wave enters the limit a fixed dt is checked
 //! against (`Solver::step` refuses dt > dx / (c_wave + |v|max)).
@@ -170,7 +174,10 @@ pub(crate) fn current_wave_speed<T: Real>(
         if e.g.is_finite() {
             c2 = c2.max(e.g * rest[m] * rest[m]);
         }
-        for slot in [e.g_slot, e.j_slot] {
+        // A law with a history has no tangent of its current state to probe (its
+        // point-wise methods answer from its virgin state): c₀ and c_geo only.
+        let probe = group.law.history().is_none();
+        for slot in [e.g_slot, e.j_slot].into_iter().filter(|_| probe) {
             if let Some(f) = parts.f.get(slot as usize) {
                 c2 = c2.max(probe_speed2(group, f));
             }

@@ -3,8 +3,9 @@
 //! stopped.
 //!
 //! What is state and what is not: the particle columns in their current storage order
-//! (position, velocity, affine C, Fe, plastic state, V⁰, mass, material, id — the
-//! storage order fixes every summation order), time, step count (the periodic
+//! (position, velocity, affine C, Fe, plastic state, the history rows of laws with a
+//! history such as a UMAT's STATEV, V⁰, mass, material, id — the storage order fixes
+//! every summation order), time, step count (the periodic
 //! re-sort), the last |v|max (the next `stable_dt`), each collider's motion, contact
 //! rule, friction, torque reference point and shape, the last wrenches and probe
 //! forces (what the observers report before the next step). The grid is rebuilt from
@@ -17,6 +18,13 @@
 //! bytes (u32, 4 or 8), then the sections in the order of [`MpmSolver::save_state`],
 //! scalars of the solver's precision written raw, `f64` for everything the solver keeps
 //! in `f64`, and a trailing FNV-1a 64 digest of all preceding bytes.
+//!
+//! Versions: 1 has no history rows; 2 adds, after the count of plastic states, the
+//! history row width (u64) and, after the plastic states, the rows (width scalars per
+//! particle). A solver without a law with a history writes version 1, byte for byte
+//! what builds before version 2 wrote; one with such a law writes version 2. Both are
+//! read; restoring one into a solver whose history width differs is a mismatch error
+//! naming the width.
 
 use deform_core::collider::{Boundary, Collider, Keyframe, Motion, Pose, Shape};
 use deform_core::solver::Wrench;
@@ -28,8 +36,18 @@ use crate::solver::MpmSolver;
 
 /// First bytes of an MPM state blob.
 pub const MAGIC: [u8; 8] = *b"DFMMPMCK";
-/// Format version written by this build (restore accepts only this one).
-pub const VERSION: u32 = 1;
+/// Newest format version written by this build (module docs: version 1 is written
+/// when no law has a history; restore accepts 1 and 2).
+pub const VERSION: u32 = 2;
+
+/// The format version of a solver whose history rows are `width` wide.
+fn version_for(width: usize) -> u32 {
+    if width == 0 {
+        1
+    } else {
+        2
+    }
+}
 
 /// Why a checkpoint could not be restored. The solver is left unchanged.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -42,7 +60,7 @@ pub enum CheckpointError {
     Version {
         /// Version in the file.
         found: u32,
-        /// [`VERSION`].
+        /// [`VERSION`] (the newest this build reads; version 1 is read too).
         expected: u32,
     },
     /// Truncated or otherwise malformed data.
@@ -358,8 +376,9 @@ impl<T: Real> MpmSolver<T> {
     pub fn save_state(&self, out: &mut Vec<u8>) {
         let start = out.len();
         let mut w = W(out);
+        let hw = self.parts.history_width;
         w.0.extend_from_slice(&MAGIC);
-        w.u32(VERSION);
+        w.u32(version_for(hw));
         w.u32(std::mem::size_of::<T>() as u32);
         let mut pbytes = Vec::new();
         write_params(&mut W(&mut pbytes), &self.params);
@@ -368,6 +387,9 @@ impl<T: Real> MpmSolver<T> {
         let pa = &self.parts;
         w.u64(pa.len() as u64);
         w.u64(pa.plastic.len() as u64);
+        if hw > 0 {
+            w.u64(hw as u64);
+        }
         w.u64(self.materials.len() as u64);
         w.u64(self.colliders.len() as u64);
         w.u64(self.probes.len() as u64);
@@ -407,6 +429,9 @@ impl<T: Real> MpmSolver<T> {
             w.t(p.plastic_strain);
             w.t(p.volume_ratio);
         }
+        for &q in &pa.history {
+            w.t(q);
+        }
         for &q in &pa.vol0 {
             w.t(q);
         }
@@ -436,7 +461,7 @@ impl<T: Real> MpmSolver<T> {
         let (body, tail) = bytes.split_at(bytes.len() - 8);
         let mut r = R { b: body, at: 8 };
         let version = r.u32()?;
-        if version != VERSION {
+        if !(1..=VERSION).contains(&version) {
             return Err(CheckpointError::Version {
                 found: version,
                 expected: VERSION,
@@ -467,12 +492,18 @@ impl<T: Real> MpmSolver<T> {
         }
         let n = r.u64()? as usize;
         let np = r.u64()? as usize;
+        let hw = if version >= 2 { r.u64()? as usize } else { 0 };
         let nm = r.u64()? as usize;
         let nc = r.u64()? as usize;
         let npr = r.u64()? as usize;
         let checks = [
             ("particle count", n, self.parts.len()),
             ("plastic state count", np, self.parts.plastic.len()),
+            (
+                "history row width (scalars per particle of laws with a history, e.g. a UMAT's STATEV)",
+                hw,
+                self.parts.history_width,
+            ),
             ("material count", nm, self.materials.len()),
             ("collider count", nc, self.colliders.len()),
             ("probe count", npr, self.probes.len()),
@@ -535,7 +566,7 @@ impl<T: Real> MpmSolver<T> {
             probes.push((r.f3()?, r.f3()?));
         }
         let s = std::mem::size_of::<T>();
-        let need = n * (26 * s + 8) + np * 2 * s;
+        let need = n * (26 * s + 8) + np * 2 * s + n * hw * s;
         if r.remaining() != need {
             return Err(CheckpointError::Corrupt(format!(
                 "particle section is {} bytes, expected {need}",
@@ -570,6 +601,7 @@ impl<T: Real> MpmSolver<T> {
                 })
             })
             .collect::<Res<Vec<PlasticState<T>>>>()?;
+        let history = (0..n * hw).map(|_| r.t()).collect::<Res<Vec<T>>>()?;
         let vol0 = (0..n).map(|_| r.t()).collect::<Res<Vec<T>>>()?;
         let mass = (0..n).map(|_| r.t()).collect::<Res<Vec<T>>>()?;
         let material = (0..n).map(|_| r.u32()).collect::<Res<Vec<u32>>>()?;
@@ -603,6 +635,12 @@ impl<T: Real> MpmSolver<T> {
                 "plastic state {k} is not finite"
             )));
         }
+        if let Some(k) = history.iter().position(|q| !q.is_finite()) {
+            return Err(CheckpointError::Corrupt(format!(
+                "history row of slot {} is not finite",
+                k / hw.max(1)
+            )));
+        }
         let mut slot_of = vec![u32::MAX; n];
         for (slot, &i) in id.iter().enumerate() {
             match slot_of.get_mut(i as usize) {
@@ -621,6 +659,7 @@ impl<T: Real> MpmSolver<T> {
         pa.c = c;
         pa.f = f;
         pa.plastic = plastic;
+        pa.history = history;
         pa.vol0 = vol0;
         pa.mass = mass;
         pa.material = material;

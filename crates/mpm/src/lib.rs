@@ -16,6 +16,8 @@
 //! G2P    for each particle: v_p = Σ w v_i, C_p = D⁻¹ Σ w v_i (x_i − x_p)ᵀ,
 //!          F_p ← (I + dt C_p) F_p, x_p ← x_p + dt v_p
 //! plastic return for the materials that have one
+//! history update for the laws with a history (an Abaqus UMAT with state variables):
+//!          row_p ← law(F_n, F_{n+1}, dt, row_p); the next P2G scatters τ_p of the row
 //! ```
 //!
 //! Results are bit-identical for any number of threads: the scatter is coloured (no
@@ -49,6 +51,7 @@ mod error;
 mod g2p;
 mod grid;
 mod grid_update;
+mod history;
 mod kernel;
 mod p2g;
 mod parallel;

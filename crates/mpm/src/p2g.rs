@@ -10,11 +10,13 @@
 //! Particle blocks of one colour run in parallel (see `parallel.rs`); each scatters
 //! into an 8³-node local scratch, then adds it into the 8 grid blocks of its
 //! neighbourhood. Stresses come from the material's batched method, one call per run
-//! of ≤ 32 particles of the same material: no per-particle dynamic dispatch.
+//! of ≤ 32 particles of the same material: no per-particle dynamic dispatch (except for
+//! a law with a history, whose τ is read from each particle's row, `history.rs`).
 
 use deform_core::{Lane4, Mat3, Real, Vec3};
 use rayon::prelude::*;
 
+use crate::history::kirchhoff_one;
 use crate::grid::{local_index, Grid, Node, BLOCK, BLOCK_NODES, LOCAL_NODES};
 use crate::kernel::{stencil, Stencil};
 use crate::parallel::DisjointSlice;
@@ -127,10 +129,18 @@ fn scatter_block<T: Real, K: Stencil, const AUX: usize>(
         while k + n < idx.len() && n < CHUNK && parts.material[idx[k + n] as usize] == mat {
             n += 1;
         }
-        for j in 0..n {
-            fbuf[j] = parts.f[idx[k + j] as usize];
+        let law = &*materials[mat as usize].law;
+        if let Some(h) = law.history() {
+            // A law with a history: τ from the particle's row (`history.rs`).
+            for j in 0..n {
+                tbuf[j] = kirchhoff_one(parts, h, idx[k + j] as usize);
+            }
+        } else {
+            for j in 0..n {
+                fbuf[j] = parts.f[idx[k + j] as usize];
+            }
+            kirchhoff_batch(law, &fbuf[..n], &mut tbuf[..n]);
         }
-        kirchhoff_batch(&*materials[mat as usize].law, &fbuf[..n], &mut tbuf[..n]);
         for j in 0..n {
             let p = idx[k + j] as usize;
             let stress = tbuf[j] * (-(ctx.dt * parts.vol0[p] * ctx.d_inv));

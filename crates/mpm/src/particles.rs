@@ -1,12 +1,16 @@
 //! Struct-of-arrays particle storage: position, velocity, affine velocity C, elastic
-//! deformation gradient Fe, plastic state (only when some material is plastic), rest
-//! volume V⁰, mass, material id and the particle's original index (particles are
-//! physically re-ordered by grid block now and then; `id` is how they are reported).
+//! deformation gradient Fe (the total F for a law with a history), plastic state (only
+//! when some material is plastic), the history rows of laws with a history (only when
+//! some material has one: `history_width` scalars per particle, the row of the widest
+//! such law, unused by the particles of other laws), rest volume V⁰, mass, material id
+//! and the particle's original index (particles are physically re-ordered by grid
+//! block now and then; `id` is how they are reported).
 
 use deform_core::{Mat3, PlasticState, Real, Vec3};
 
 /// The particle columns. All have the same length except `plastic`, which is empty
-/// when no material is plastic.
+/// when no material is plastic, and `history`, which has `history_width` entries per
+/// particle (none when no material has a history).
 #[derive(Clone, Debug, Default)]
 pub struct Particles<T: Real> {
     pub(crate) x: Vec<Vec3<T>>,
@@ -14,6 +18,10 @@ pub struct Particles<T: Real> {
     pub(crate) c: Vec<Mat3<T>>,
     pub(crate) f: Vec<Mat3<T>>,
     pub(crate) plastic: Vec<PlasticState<T>>,
+    /// History rows, `history_width` scalars per particle, back to back.
+    pub(crate) history: Vec<T>,
+    /// Scalars per history row (0: no history column).
+    pub(crate) history_width: usize,
     pub(crate) vol0: Vec<T>,
     pub(crate) mass: Vec<T>,
     pub(crate) material: Vec<u32>,
@@ -30,6 +38,7 @@ struct Scratch<T: Real> {
     s: Vec<T>,
     u: Vec<u32>,
     ps: Vec<PlasticState<T>>,
+    h: Vec<T>,
 }
 
 impl<T: Real> Particles<T> {
@@ -98,7 +107,22 @@ impl<T: Real> Particles<T> {
     pub fn plastic_states(&self) -> &[PlasticState<T>] {
         &self.plastic
     }
-    /// Elastic deformation gradients Fe.
+    /// History rows of the laws with a history, [`Particles::history_width`] scalars
+    /// per particle in storage order (empty when no law has one).
+    pub fn history(&self) -> &[T] {
+        &self.history
+    }
+    /// Scalars per history row (0 when no law has a history).
+    pub fn history_width(&self) -> usize {
+        self.history_width
+    }
+    /// The history row of the particle in storage slot `slot` (empty when no law has a
+    /// history).
+    pub fn history_row(&self, slot: usize) -> &[T] {
+        let w = self.history_width;
+        self.history.get(slot * w..(slot + 1) * w).unwrap_or(&[])
+    }
+    /// Elastic deformation gradients Fe (the total F for a law with a history).
     pub fn deformation_gradients(&self) -> &[Mat3<T>] {
         &self.f
     }
@@ -139,6 +163,15 @@ impl<T: Real> Particles<T> {
         apply(&mut self.material, &mut s.u, order);
         apply(&mut self.id, &mut s.u, order);
         apply(&mut self.plastic, &mut s.ps, order);
+        let w = self.history_width;
+        if w > 0 && !self.history.is_empty() {
+            s.h.clear();
+            for &o in order {
+                let o = o as usize;
+                s.h.extend_from_slice(&self.history[o * w..(o + 1) * w]);
+            }
+            std::mem::swap(&mut self.history, &mut s.h);
+        }
         for (slot, &id) in self.id.iter().enumerate() {
             self.slot_of[id as usize] = slot as u32;
         }

@@ -19,6 +19,7 @@ use crate::kernel::{Cubic, Quadratic, Stencil};
 use crate::p2g::{p2g, Ctx};
 use crate::params::{Body, Kernel, MaterialGroup, MpmParams, Probe, ToolContact, Transfer, Volume};
 use crate::particles::Particles;
+use crate::history::{energy_one, history_pass, kirchhoff_one};
 use crate::plastic::plastic_pass;
 
 #[derive(Clone, Debug)]
@@ -39,6 +40,8 @@ pub struct MpmSolver<T: Real> {
     pub(crate) invertible: Vec<bool>,
     pub(crate) plastic: Vec<bool>,
     pub(crate) any_plastic: bool,
+    /// Whether some particle's law has a history (`history.rs`).
+    pub(crate) any_history: bool,
     pub(crate) parts: Particles<T>,
     pub(crate) grid: Grid<T>,
     pub(crate) colliders: Vec<Collider>,
@@ -83,7 +86,7 @@ pub struct PhaseTimes {
     pub grid_update: f64,
     /// G2P with the F update and the state checks.
     pub g2p: f64,
-    /// Plastic return.
+    /// Plastic return, and the history update of laws with a history.
     pub plastic: f64,
     /// The wave-speed estimate of the CFL limit (`cfl.rs`).
     pub cfl: f64,
@@ -279,6 +282,36 @@ impl<T: Real> MpmSolver<T> {
         if any_plastic {
             parts.plastic = vec![PlasticState::default(); parts.len()];
         }
+        // Laws with a history (`history.rs`): a row per particle, initialised from F₀.
+        let width = parts
+            .material
+            .iter()
+            .filter_map(|&m| materials[m as usize].law.history().map(|h| h.len()))
+            .max()
+            .unwrap_or(0);
+        let any_history = width > 0;
+        if any_history {
+            parts.history_width = width;
+            parts.history = vec![T::zero(); parts.len() * width];
+            for s in 0..parts.len() {
+                if let Some(h) = materials[parts.material[s] as usize].law.history() {
+                    let n = h.len();
+                    h.init(
+                        &parts.f[s],
+                        parts.id[s],
+                        &mut parts.history[s * width..s * width + n],
+                    );
+                }
+            }
+            for m in &materials {
+                if let Some(e) = m.law.take_error() {
+                    return Err(MpmError::InvalidMaterial {
+                        name: m.name.clone(),
+                        why: format!("initialising the particles' history: {e}"),
+                    });
+                }
+            }
+        }
         let mut used = vec![false; materials.len()];
         for &m in &parts.material {
             used[m as usize] = true;
@@ -351,6 +384,7 @@ impl<T: Real> MpmSolver<T> {
             invertible,
             plastic,
             any_plastic,
+            any_history,
             parts,
             grid: Grid::default(),
             colliders,
@@ -618,6 +652,14 @@ impl<T: Real> MpmSolver<T> {
         } else {
             0
         };
+        if self.any_history {
+            let inc = deform_core::material::Increment {
+                time: self.time,
+                dt,
+                number: self.steps + 1,
+            };
+            history_pass(&mut self.parts, &self.materials, &inc);
+        }
         self.timings.plastic += lap();
         self.timings.steps += 1;
         self.time = t_end;
@@ -655,6 +697,7 @@ impl<T: Real> MpmSolver<T> {
                     .iter()
                     .chain(pa.v[s].iter())
                     .chain(pa.f[s].iter())
+                    .chain(pa.history_row(s))
                     .all(|q| q.is_finite())
             })
             .or_else(|| (0..pa.len()).find(of_m))
@@ -814,9 +857,15 @@ impl<T: Real> MpmSolver<T> {
             while e < range.end && e - k < 64 && pa.material[e] == mat {
                 e += 1;
             }
-            self.materials[mat as usize]
-                .law
-                .energy_density_batch(&pa.f[k..e], &mut psi[..e - k]);
+            let law = &self.materials[mat as usize].law;
+            match law.history() {
+                Some(h) => {
+                    for i in k..e {
+                        psi[i - k] = energy_one(pa, h, i);
+                    }
+                }
+                None => law.energy_density_batch(&pa.f[k..e], &mut psi[..e - k]),
+            }
             for i in k..e {
                 s.psi += (pa.vol0[i] * psi[i - k]).to_f64();
             }
@@ -1001,14 +1050,25 @@ impl<T: Real> Solver for MpmSolver<T> {
             while e < n && e - k < 64 && pa.material[e] == mat {
                 e += 1;
             }
-            self.materials[mat as usize]
-                .law
-                .first_piola_batch(&pa.f[k..e], &mut pk[..e - k]);
+            let law = &self.materials[mat as usize].law;
+            let history = law.history();
+            match history {
+                // τ of the row, kept in `pk`.
+                Some(h) => {
+                    for s in k..e {
+                        pk[s - k] = kirchhoff_one(pa, h, s);
+                    }
+                }
+                None => law.first_piola_batch(&pa.f[k..e], &mut pk[..e - k]),
+            }
             for s in k..e {
                 let id = pa.id[s] as usize;
                 let f = pa.f[s].map(|q| q.to_f64());
                 let je = f.determinant();
-                let tau = pk[s - k].map(|q| q.to_f64()) * f.transpose();
+                let tau = match history {
+                    Some(_) => pk[s - k].map(|q| q.to_f64()),
+                    None => pk[s - k].map(|q| q.to_f64()) * f.transpose(),
+                };
                 let sigma = if je != 0.0 { tau / je } else { tau };
                 let dev = sigma - Mat3::identity() * (sigma.trace() / 3.0);
                 frame.position[id] = std::array::from_fn(|d| pa.x[s][d].to_f64());

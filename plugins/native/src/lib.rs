@@ -9,6 +9,7 @@
 //! | [`gent_c`] | C99 | `gent-c` | Gent 1996, decoupled volumetric term |
 //! | [`yeoh_cpp`] | C++17 | `yeoh-cpp` | Yeoh 1993, three terms |
 //! | [`umat_neo_hookean`] | Fortran 90 | `umat` | an Abaqus UMAT: compressible neo-Hookean (log J form) |
+//! | [`umat_von_mises`] | Fortran 90 | `umat` | an Abaqus UMAT with 10 state variables: finite-strain von Mises plasticity, exactly the built-in `fixed-corotated` + `plasticity = "von-mises"` |
 //! | [`umat_faulty`] | Fortran 90 | `umat` | a UMAT that misbehaves on purpose (NaN, PNEWDT < 1) for the error tests |
 //!
 //! The functions return the path of the built library (inside cargo's `OUT_DIR`), or
@@ -34,6 +35,13 @@ pub fn yeoh_cpp() -> &'static Path {
 /// (`plugins/native/fortran/neo_hookean_umat.f90`), if gfortran was found.
 pub fn umat_neo_hookean() -> Option<&'static Path> {
     built(env!("DEFORM_NATIVE_UMAT_NEO_HOOKEAN"))
+}
+
+/// The finite-strain von Mises UMAT with state variables (STATEV = Fp⁻¹, α; NSTATV = 10,
+/// PROPS = μ, λ, σ_y, H) written in Fortran (`plugins/native/fortran/von_mises_umat.f90`),
+/// if gfortran was found.
+pub fn umat_von_mises() -> Option<&'static Path> {
+    built(env!("DEFORM_NATIVE_UMAT_VON_MISES"))
 }
 
 /// A deliberately faulty UMAT (`plugins/native/fortran/faulty_umat.f90`), if gfortran

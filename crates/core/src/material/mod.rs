@@ -18,12 +18,14 @@
 
 pub mod conformance;
 mod error;
+pub mod history;
 pub mod invariants;
 pub mod isotropic;
 mod params;
 mod registry;
 
 pub use error::MaterialError;
+pub use history::{HistoryLaw, Increment};
 pub use params::{
     lame, lame_from_params, ParamSpec, ParamValue, Params, DENSITY, ELASTIC_SPECS, LAMBDA, MU,
     POISSON_RATIO, YOUNGS_MODULUS,
@@ -122,6 +124,14 @@ pub trait Material<T: Real>: Send + Sync {
     /// ‖dev τ‖ / (√(2/3) σ_y(α)) − 1 for von Mises). `None` for elastic laws. Used by
     /// the conformance checks and by diagnostics; solvers need not call it.
     fn yield_function(&self, _fe: &Mat3<T>, _state: &PlasticState<T>) -> Option<T> {
+        None
+    }
+
+    /// The law's per-particle history, if its stress depends on the deformation path
+    /// and not on F alone (an Abaqus UMAT with state variables; `history.rs` has the
+    /// solver's contract). `None` (the default): a stress function of F, with the
+    /// optional plastic return above.
+    fn history(&self) -> Option<&dyn HistoryLaw<T>> {
         None
     }
 
