@@ -287,7 +287,8 @@ fn neo_hookean_umat_equals_the_built_in_law() {
 }
 
 /// A UMAT that writes NaN, or asks for PNEWDT < 1, is an error naming the routine, the
-/// library and the particle; state variables and f32 are refused with the reason.
+/// library and the particle; a fractional or huge `nstatv` and f32 are refused with the
+/// reason.
 #[test]
 fn faulty_umats_are_clear_errors() {
     let Some(path) = umat_path(deform_native_plugins::umat_faulty(), "faulty UMAT") else {
@@ -317,9 +318,11 @@ fn faulty_umats_are_clear_errors() {
             "{e}"
         );
     }
+    // With state variables the same routine is a history-dependent law whose rows hold
+    // F_n, σ_n, SSE and the four STATEV.
     let mut r = MaterialRegistry::new();
     let name = deform_core::plugin::umat::load_umat(&mut r, path).unwrap();
-    let e = r
+    let law = r
         .create::<f64>(
             &name,
             Params::new()
@@ -327,10 +330,23 @@ fn faulty_umats_are_clear_errors() {
                 .with("props[1]", 1.0)
                 .with("props[2]", 500.0),
         )
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("nstatv") && e.contains("state variables"), "{e}");
+        .unwrap();
+    let h = law.history().expect("nstatv > 0 gives a history");
+    assert_eq!(h.len(), deform_core::plugin::umat::ROW_STATEV + 4);
+    for bad in [2.5, 1e9] {
+        let e = r
+            .create::<f64>(
+                &name,
+                Params::new()
+                    .with("nstatv", bad)
+                    .with("props[1]", 1.0)
+                    .with("props[2]", 500.0),
+            )
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nstatv") && e.contains("whole number"), "{e}");
+    }
     let e = r
         .create::<f32>(
             &name,
@@ -345,4 +361,194 @@ fn faulty_umats_are_clear_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no symbol `umat_`"), "{e}");
+}
+
+fn umat_law_with(
+    path: &Path,
+    props: &[f64],
+    nstatv: usize,
+) -> Result<Arc<dyn Material<f64>>, String> {
+    let mut r = MaterialRegistry::new();
+    let name = deform_core::plugin::umat::load_umat(&mut r, path).map_err(|e| e.to_string())?;
+    let mut p = Params::new().with("nstatv", nstatv as f64);
+    for (k, v) in props.iter().enumerate() {
+        p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
+    }
+    r.create::<f64>(&name, p).map_err(|e| e.to_string())
+}
+
+/// μ, λ, σ_y, H of the von Mises comparisons (Pa).
+const VM: [f64; 4] = [1.0e4, 3.0e4, 1.0e3, 2.0e3];
+
+/// The built-in `fixed-corotated` + `plasticity = "von-mises"` with [`VM`].
+fn von_mises_builtin() -> Arc<dyn Material<f64>> {
+    deform_materials::registry()
+        .create::<f64>(
+            "fixed-corotated",
+            Params::new()
+                .with("mu", VM[0])
+                .with("lambda", VM[1])
+                .with("plasticity", "von-mises")
+                .with("yield_stress", VM[2])
+                .with("hardening", VM[3]),
+        )
+        .unwrap()
+}
+
+/// A rotation by `angle` about the fixed axis n = (1, 2, 3)/√14 (Rodrigues:
+/// I + sin θ K + (1 − cos θ) K², K the cross-product matrix of n).
+fn rotation(angle: f64) -> Mat3<f64> {
+    let n = Vec3::new(1.0, 2.0, 3.0).normalize();
+    let k = Mat3::new(0.0, -n.z, n.y, n.z, 0.0, -n.x, -n.y, n.x, 0.0);
+    Mat3::identity() + k * angle.sin() + k * k * (1.0 - angle.cos())
+}
+
+/// The von Mises UMAT with state variables (Fortran) against the built-in law and
+/// return, state by state along a homogeneous path driven as the MPM solver drives both
+/// (built-in: Fe ← F_{k+1} F_k⁻¹ Fe, then the return; UMAT: DFGRD1 = F_{k+1}): a
+/// rotating uniaxial stretch to λ = 1.25 (far beyond yield, ε_y ≈ 0.03), an unload to
+/// λ = 0.95 through compressive yield, and a shear, 1200 increments. Cauchy stress,
+/// α and the energy agree to round-off at every increment; the path really flowed in
+/// both senses and the elastic stretches of the unload kept α.
+#[test]
+fn von_mises_umat_matches_the_built_in_return_state_by_state() {
+    let Some(path) = umat_path(deform_native_plugins::umat_von_mises(), "von Mises UMAT") else {
+        return;
+    };
+    let umat = umat_law_with(path, &VM, 10).unwrap();
+    let builtin = von_mises_builtin();
+    assert_eq!(umat.p_wave_modulus(), VM[1] + 2.0 * VM[0]);
+    let hist = umat.history().expect("nstatv = 10 gives a history");
+    let w = hist.len();
+    assert_eq!(w, deform_core::plugin::umat::ROW_STATEV + 10);
+    // The path: F(s) for s in [0, 3].
+    let path_f = |s: f64| -> Mat3<f64> {
+        let (l, g) = if s <= 1.0 {
+            (1.0 + 0.25 * s, 0.0)
+        } else if s <= 2.0 {
+            (1.25 - 0.30 * (s - 1.0), 0.0)
+        } else {
+            (0.95, 0.4 * (s - 2.0))
+        };
+        let mut u = Mat3::from_diagonal(&Vec3::new(l, 1.0 / l.sqrt(), 1.0 / l.sqrt()));
+        u[(0, 1)] = g;
+        rotation(0.7 * s) * u
+    };
+    let n = 1200;
+    let dt = 1e-3;
+    let mut row = vec![0.0; w];
+    hist.init(&Mat3::identity(), 0, &mut row);
+    assert!(umat.take_error().is_none());
+    assert_eq!(&row[..9], Mat3::<f64>::identity().as_slice());
+    assert_eq!(hist.state_variables(&row)[..9], *Mat3::<f64>::identity().as_slice());
+    let mut fe = Mat3::<f64>::identity();
+    let mut state = deform_core::PlasticState::default();
+    let (mut worst_s, mut worst_a, mut worst_e) = (0.0f64, 0.0f64, 0.0f64);
+    let mut alpha_at = Vec::new();
+    for k in 0..n {
+        let (s0, s1) = (3.0 * k as f64 / n as f64, 3.0 * (k + 1) as f64 / n as f64);
+        let (f0, f1) = (path_f(s0), path_f(s1));
+        let trial = f1 * f0.try_inverse().unwrap() * fe;
+        match builtin.plastic_return(&trial, &state) {
+            Some((f2, s2)) => {
+                fe = f2;
+                state = s2;
+            }
+            None => fe = trial,
+        }
+        let inc = deform_core::material::Increment {
+            time: k as f64 * dt,
+            dt,
+            number: k as u64 + 1,
+        };
+        hist.advance_batch(&[f1], &mut row, &[0], &inc);
+        assert!(umat.take_error().is_none(), "increment {k}");
+        let mut tau = [Mat3::zeros()];
+        hist.kirchhoff_batch(&[f1], &row, &mut tau);
+        let sigma_u = tau[0] / f1.determinant();
+        let sigma_b = builtin.first_piola(&fe) * fe.transpose() / fe.determinant();
+        let alpha_u = hist.state_variables(&row)[9];
+        let mut psi_u = [0.0];
+        hist.energy_density_batch(&[f1], &row, &mut psi_u);
+        let psi_b = builtin.energy_density(&fe);
+        worst_s = worst_s.max((sigma_u - sigma_b).norm() / VM[2]);
+        worst_a = worst_a.max((alpha_u - state.plastic_strain).abs());
+        worst_e = worst_e.max((psi_u[0] - psi_b).abs() / (VM[2] * VM[2] / VM[0]));
+        // The stored F_n is DFGRD1 of this increment, bit for bit.
+        assert_eq!(&row[..9], f1.as_slice());
+        alpha_at.push(state.plastic_strain);
+    }
+    println!(
+        "largest differences: |Δσ|/σ_y {worst_s:e}, |Δα| {worst_a:e}, |ΔΨ|/(σ_y²/μ) {worst_e:e}; final α {}",
+        state.plastic_strain
+    );
+    assert!(worst_s < 1e-10, "stress differs by {worst_s:e} σ_y");
+    assert!(worst_a < 1e-12, "α differs by {worst_a:e}");
+    assert!(worst_e < 1e-10, "energy differs by {worst_e:e}");
+    // It flowed in tension, stayed elastic for a while after the turn, then flowed in
+    // compression and in shear.
+    let a = |s: f64| alpha_at[((s / 3.0) * n as f64) as usize - 1];
+    assert!(a(1.0) > 0.1, "tension: α = {}", a(1.0));
+    assert_eq!(a(1.05), a(1.0), "the unload starts elastic");
+    assert!(a(2.0) > a(1.05) + 0.05, "compressive yield");
+    assert!(a(3.0) > a(2.0) + 0.05, "shear yield");
+}
+
+/// The state-variable UMAT's size and behaviour errors: the wrong `nstatv` (the von
+/// Mises routine checks NSTATV = 10 and says no with a NaN tangent), a routine writing
+/// past STATEV(NSTATV), and PNEWDT < 1 in an increment, each named with the routine,
+/// the sizes or the particle and increment.
+#[test]
+fn state_variable_umat_errors_are_clear() {
+    let Some(vm) = umat_path(deform_native_plugins::umat_von_mises(), "von Mises UMAT") else {
+        return;
+    };
+    for nstatv in [0, 3, 11] {
+        let e = umat_law_with(vm, &VM, nstatv).map(|_| ()).unwrap_err();
+        assert!(
+            e.contains(&format!("NSTATV = {nstatv}")) && e.contains("NPROPS = 4"),
+            "{e}"
+        );
+    }
+    let e = umat_law_with(vm, &VM[..3], 10).map(|_| ()).unwrap_err();
+    assert!(e.contains("NPROPS = 3"), "{e}");
+    let Some(faulty) = umat_path(deform_native_plugins::umat_faulty(), "faulty UMAT") else {
+        return;
+    };
+    let stretched = Mat3::from_diagonal(&Vec3::new(1.2, 1.0, 1.0));
+    let inc = deform_core::material::Increment {
+        time: 0.5,
+        dt: 1e-4,
+        number: 7,
+    };
+    for (mode, expect) in [
+        (3.0, "wrote past STATEV(2)"),
+        (2.0, "PNEWDT × dt = 5e-5 s"),
+        (1.0, "non-finite STRESS"),
+    ] {
+        let law = umat_law_with(faulty, &[mode, 500.0], 2).unwrap();
+        let h = law.history().unwrap();
+        let mut rows = vec![0.0; 2 * h.len()];
+        for (k, r) in rows.chunks_exact_mut(h.len()).enumerate() {
+            h.init(&Mat3::identity(), k as u32, r);
+        }
+        assert!(law.take_error().is_none());
+        h.advance_batch(
+            &[Mat3::identity(), stretched],
+            &mut rows,
+            &[11, 41],
+            &inc,
+        );
+        let e = law.take_error().expect("the failure is recorded").to_string();
+        assert!(
+            e.contains(expect)
+                && e.contains("particle 42 (NOEL")
+                && e.contains("increment 7")
+                && e.contains(&faulty.display().to_string()),
+            "{e}"
+        );
+        let (good, bad) = rows.split_at(h.len());
+        assert!(good.iter().all(|x| x.is_finite()), "the other particle is kept");
+        assert!(bad.iter().all(|x| x.is_nan()), "the failing particle's row is NaN");
+    }
 }

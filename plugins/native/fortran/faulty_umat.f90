@@ -1,7 +1,9 @@
 ! A UMAT that misbehaves on purpose, for deform's error tests. At rest it is a linear
 ! elastic law (PROPS(2) = lambda + 2 mu on the DDSDDE diagonal, zero stress); once
 ! DFGRD1(1,1) exceeds 1.1 it does what PROPS(1) says:
-!   1: writes NaN into STRESS;   2: asks for a smaller increment, PNEWDT = 0.5.
+!   1: writes NaN into STRESS;   2: asks for a smaller increment, PNEWDT = 0.5;
+!   3: writes STATEV(NSTATV + 1), one past the state variables it was given (a routine
+!      that needs more state variables than the scene's nstatv).
 subroutine umat(stress, statev, ddsdde, sse, spd, scd, rpl, ddsddt, drplde, drpldt, &
                 stran, dstran, time, dtime, temp, dtemp, predef, dpred, cmname, ndi, nshr, &
                 ntens, nstatv, props, nprops, coords, drot, pnewdt, celent, dfgrd0, dfgrd1, &
@@ -26,6 +28,8 @@ subroutine umat(stress, statev, ddsdde, sse, spd, scd, rpl, ddsddt, drplde, drpl
   if (dfgrd1(1, 1) > 1.1d0) then
     if (nint(props(1)) == 1) then
       stress(1) = ieee_value(stress(1), ieee_quiet_nan)
+    else if (nint(props(1)) == 3) then
+      statev(nstatv + 1) = 1d0
     else
       pnewdt = 0.5d0
     end if
