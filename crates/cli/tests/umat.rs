@@ -1,6 +1,9 @@
 //! An Abaqus UMAT in an MPM scene (`docs/plugins.md`): the Fortran neo-Hookean UMAT of
 //! `plugins/native` gives the same `series.csv` as the built-in `neo-hookean` law to
-//! round-off, and scene errors of the `umat` model are located.
+//! round-off, the von Mises UMAT with state variables the same as the built-in
+//! `fixed-corotated` + `plasticity = "von-mises"`, a run of it resumed from a
+//! checkpoint the same rows as the run that never stopped, and scene errors of the
+//! `umat` model (wrong `nstatv`, f32, SPH) are located.
 
 mod common;
 use common::*;
@@ -33,6 +36,28 @@ fn umat_lib() -> Option<&'static std::path::Path> {
     lib
 }
 
+/// The largest difference of two runs' series, each column relative to its quantity's
+/// scale: the largest value over the run of any column of the same quantity
+/// (momentum_x and _z are round-off noise around 0, measured against the falling
+/// cube's momentum_y).
+fn series_difference(h: &[String], a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    let quantity = |x: &str| x.rsplit_once('_').map_or(x, |(q, _)| q).to_string();
+    let scale = |c: usize| {
+        (0..h.len())
+            .filter(|&k| quantity(&h[k]) == quantity(&h[c]))
+            .flat_map(|k| a.iter().map(move |r| r[k].abs()))
+            .fold(1e-300, f64::max)
+    };
+    let mut worst: f64 = 0.0;
+    for c in 0..h.len() {
+        let s = scale(c);
+        for (ra, rb) in a.iter().zip(b) {
+            worst = worst.max((ra[c] - rb[c]).abs() / s);
+        }
+    }
+    worst
+}
+
 #[test]
 fn umat_scene_matches_the_built_in_law_to_round_off() {
     let Some(lib) = umat_lib() else { return };
@@ -54,40 +79,159 @@ fn umat_scene_matches_the_built_in_law_to_round_off() {
     assert_eq!(ha, hb);
     assert_eq!(a.len(), b.len());
     assert!(a.len() >= 300, "{} rows", a.len());
-    // Each column relative to its quantity's scale: the largest value over the run of
-    // any column of the same quantity (momentum_x and _z are round-off noise around 0,
-    // measured against the falling cube's momentum_y).
-    let quantity = |h: &str| h.rsplit_once('_').map_or(h, |(q, _)| q).to_string();
-    let scale = |c: usize| {
-        (0..ha.len())
-            .filter(|&k| quantity(&ha[k]) == quantity(&ha[c]))
-            .flat_map(|k| a.iter().map(move |r| r[k].abs()))
-            .fold(1e-300, f64::max)
-    };
-    let mut worst: f64 = 0.0;
-    for c in 0..ha.len() {
-        let s = scale(c);
-        for (ra, rb) in a.iter().zip(b) {
-            worst = worst.max((ra[c] - rb[c]).abs() / s);
-        }
-    }
+    let worst = series_difference(ha, a, b);
     assert!(worst < 1e-9, "largest relative series difference {worst:e}");
     // The cube really deformed: it landed, so the elastic energy is not zero.
     let e = ha.iter().position(|h| h == "elastic_energy").unwrap();
     assert!(a.iter().map(|r| r[e]).fold(0.0, f64::max) > 0.0);
 }
 
+fn von_mises_lib() -> Option<&'static std::path::Path> {
+    let lib = deform_native_plugins::umat_von_mises();
+    if lib.is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "the UMAT was not built: gfortran is missing on a CI machine (.ci/run installs it)"
+        );
+        eprintln!("skipped: no gfortran at build time");
+    }
+    lib
+}
+
+/// μ, λ, σ_y, H (Pa) of the von Mises scenes: the cube lands at 1 m/s, an impact stress
+/// ρ c v ≈ 1e4 Pa, five times the yield stress.
+const VM: [f64; 4] = [3.0e4, 4.0e4, 2.0e3, 1.0e4];
+
+fn von_mises_materials(lib: &std::path::Path) -> [(&'static str, String); 3] {
+    let [mu, lambda, sy, hard] = VM;
+    [
+        (
+            "builtin",
+            format!(
+                "model = \"fixed-corotated\"\nmu = {mu}\nlambda = {lambda}\n\
+                 plasticity = \"von-mises\"\nyield_stress = {sy}\nhardening = {hard}\n"
+            ),
+        ),
+        (
+            "umat",
+            format!(
+                "model = \"umat\"\nplugin = \"{}\"\nprops = [{mu}, {lambda}, {sy}, {hard}]\nnstatv = 10\n",
+                lib.display()
+            ),
+        ),
+        (
+            "elastic",
+            format!("model = \"fixed-corotated\"\nmu = {mu}\nlambda = {lambda}\n"),
+        ),
+    ]
+}
+
+/// The von Mises UMAT with state variables (STATEV = Fp⁻¹, α) and the built-in law with
+/// its return give the same `series.csv` to round-off, and plasticity mattered: the
+/// elastic law's series is far from both.
+#[test]
+fn von_mises_umat_scene_matches_the_built_in_return_to_round_off() {
+    let Some(lib) = von_mises_lib() else { return };
+    let mut series = Vec::new();
+    for (name, material) in von_mises_materials(lib) {
+        let dir = scratch(&format!("umat-vm-{name}"));
+        std::fs::write(dir.join("scene.toml"), scene(&material)).unwrap();
+        let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--force"]);
+        assert!(out.status.success(), "{name}: {}", stderr(&out));
+        series.push(read_series(&dir.join("out/series.csv")));
+    }
+    let ((ha, a), (hb, b), (he, e)) = (&series[0], &series[1], &series[2]);
+    assert_eq!(ha, hb);
+    assert_eq!(ha, he);
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() >= 300, "{} rows", a.len());
+    let worst = series_difference(ha, a, b);
+    let elastic = series_difference(ha, a, e);
+    println!("largest relative series difference: UMAT {worst:e}, elastic law {elastic:e}");
+    assert!(worst < 1e-9, "largest relative series difference {worst:e}");
+    assert!(elastic > 1e-2, "plasticity changed nothing: {elastic:e}");
+}
+
+/// A run of the von Mises UMAT resumed from a checkpoint (its STATEV travel in it)
+/// writes exactly the rows of the run that never stopped.
+#[test]
+fn von_mises_umat_run_resumes_from_a_checkpoint() {
+    let Some(lib) = von_mises_lib() else { return };
+    let dir = scratch("umat-vm-resume");
+    let material = &von_mises_materials(lib)[1].1;
+    std::fs::write(dir.join("scene.toml"), scene(material)).unwrap();
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "scene.toml",
+            "--quiet",
+            "--force",
+            "--checkpoint-every",
+            "0.01",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let full = dir.join("out");
+    let mut cks: Vec<String> = std::fs::read_dir(&full)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("checkpoint_") && n.ends_with(".bin"))
+        .collect();
+    cks.sort();
+    assert!(cks.len() >= 2, "{cks:?}");
+    // The second checkpoint (t = 0.02 s) is after the landing: particles have flowed.
+    let ck = full.join(&cks[1]);
+    let resumed = dir.join("resumed");
+    let _ = std::fs::remove_dir_all(&resumed);
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "scene.toml",
+            "--quiet",
+            "--out",
+            resumed.to_str().unwrap(),
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let lines = |d: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(d.join("series.csv"))
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect()
+    };
+    let (a, b) = (lines(&full), lines(&resumed));
+    assert_eq!(a[0], b[0]);
+    let first_step: usize = b[1].split(',').next().unwrap().parse().unwrap();
+    assert!(first_step > 150 && b.len() > 50, "resumed at step {first_step}");
+    assert_eq!(&a[first_step..], &b[1..], "series rows differ after the resume");
+}
+
 #[test]
 fn umat_scene_errors_are_located() {
     let Some(lib) = umat_lib() else { return };
+    let Some(vm) = von_mises_lib() else { return };
     let dir = scratch("umat-errors");
+    let props = "props = [3.0e4, 4.0e4, 2.0e3, 1.0e4]";
     let cases = [
         (
             format!(
-                "model = \"umat\"\nplugin = \"{}\"\nprops = [1.0, 2.0]\nnstatv = 3\n",
-                lib.display()
+                "model = \"umat\"\nplugin = \"{}\"\n{props}\nnstatv = 3\n",
+                vm.display()
             ),
-            "state variables",
+            "NSTATV = 3",
+        ),
+        (
+            format!(
+                "model = \"umat\"\nplugin = \"{}\"\n{props}\nnstatv = 2.5\n",
+                vm.display()
+            ),
+            "whole number",
         ),
         (
             format!(
@@ -110,5 +254,30 @@ fn umat_scene_errors_are_located() {
             e.contains(expect) && e.contains("scene.toml:"),
             "{material}: {e}"
         );
+    }
+    // f32, and the SPH solver (no per-particle state rows there).
+    let material = format!(
+        "model = \"umat\"\nplugin = \"{}\"\n{props}\nnstatv = 10\n",
+        vm.display()
+    );
+    let f32 = replace(
+        &scene(&material),
+        "solver = \"mpm\"\n",
+        "solver = \"mpm\"\nprecision = \"f32\"\n",
+    );
+    let sph = replace(
+        &scene_text("seed_bar_8.toml"),
+        "model = \"neo-hookean\"\nyoungs_modulus = 100.0\npoisson_ratio = 0.0\n",
+        &material,
+    );
+    for (name, text, expect) in [
+        ("f32", f32, "double precision"),
+        ("sph", sph, "only in the MPM solver"),
+    ] {
+        std::fs::write(dir.join("scene.toml"), text).unwrap();
+        let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--force"]);
+        assert_eq!(out.status.code(), Some(2), "{name}: {}", stderr(&out));
+        let e = stderr(&out);
+        assert!(e.contains(expect) && e.contains("scene.toml:"), "{name}: {e}");
     }
 }
