@@ -181,7 +181,8 @@ fn von_mises_umat_run_resumes_from_a_checkpoint() {
         .collect();
     cks.sort();
     assert!(cks.len() >= 2, "{cks:?}");
-    // The second checkpoint (t = 0.02 s) is after the landing: particles have flowed.
+    // The second checkpoint (t ≈ 0.01 s, step 101) is after the landing (t ≈ 3 ms):
+    // particles have flowed, so STATEV is not the virgin state.
     let ck = full.join(&cks[1]);
     let resumed = dir.join("resumed");
     let _ = std::fs::remove_dir_all(&resumed);
@@ -208,7 +209,7 @@ fn von_mises_umat_run_resumes_from_a_checkpoint() {
     let (a, b) = (lines(&full), lines(&resumed));
     assert_eq!(a[0], b[0]);
     let first_step: usize = b[1].split(',').next().unwrap().parse().unwrap();
-    assert!(first_step > 150 && b.len() > 50, "resumed at step {first_step}");
+    assert!(first_step > 50 && b.len() > 100, "resumed at step {first_step}");
     assert_eq!(&a[first_step..], &b[1..], "series rows differ after the resume");
 }
 

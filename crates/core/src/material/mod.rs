@@ -2,8 +2,10 @@
 //!
 //! A [`Material`] is a hyperelastic strain-energy density Ψ(F) with its first
 //! Piola–Kirchhoff stress P = ∂Ψ/∂F and the directional derivative dP(F)[dF], an
-//! optional stress bound, an optional multiplicative plastic return, and a wave-speed
-//! estimate for the CFL limit. Solvers consume materials only through this trait,
+//! optional stress bound, an optional multiplicative plastic return, an optional
+//! per-particle history for laws whose stress depends on the deformation path
+//! ([`history`], e.g. an Abaqus UMAT with state variables), and a wave-speed estimate
+//! for the CFL limit. Solvers consume materials only through this trait,
 //! mostly through the *batched* methods, so a group of particles that share a material
 //! costs one (possibly dynamic) call per batch, and the per-particle loop inside is
 //! monomorphised for the concrete law.
