@@ -212,3 +212,72 @@ fn umat_state_checkpoint_resumes_bit_identically() {
     assert!(e.contains("history row width") && e.contains("solver 26"), "{e}");
     plain.restore_state(&v1).unwrap();
 }
+
+/// The faulty UMAT (`plugins/native/fortran/faulty_umat.f90`) with two state variables
+/// in mode `mode`, as a one-material solver of a small sheared cube that starts with
+/// F₀ = [[f11, 0, 0], [0.3, 1, 0], [0, 0, 1]] and spins about −z, which raises F₁₁.
+fn faulty_solver(mode: f64, f11: f64) -> Result<MpmSolver<f64>, deform_mpm::MpmError> {
+    let path = deform_native_plugins::umat_faulty().expect("built with the von Mises UMAT");
+    let mut r = MaterialRegistry::new();
+    let name = deform_core::plugin::umat::load_umat(&mut r, path).unwrap();
+    let law = r
+        .create::<f64>(
+            &name,
+            Params::new()
+                .with("nstatv", 2.0)
+                .with("props[1]", mode)
+                .with("props[2]", 500.0),
+        )
+        .unwrap();
+    let dx = 1.0 / 16.0;
+    let mut params = MpmParams::new([0.0; 3], [1.0; 3], dx);
+    params.gravity = [0.0; 3];
+    let h = dx / 2.0;
+    let positions = (0..4 * 4 * 4)
+        .map(|i| {
+            [
+                0.45 + h * (i % 4) as f64,
+                0.45 + h * (i / 4 % 4) as f64,
+                0.45 + h * (i / 16) as f64,
+            ]
+        })
+        .collect();
+    let mut body = Body::new(0, positions, Volume::Uniform(h * h * h));
+    body.deformation_gradient = [[f11, 0.0, 0.0], [0.3, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    body.angular_velocity = [0.0, 0.0, -10.0];
+    let materials = vec![MaterialGroup {
+        name: "faulty".into(),
+        law,
+        density: 1000.0,
+    }];
+    MpmSolver::new(params, materials, vec![body], vec![], vec![])
+}
+
+/// A routine that fails in the initialising call is a construction error naming the
+/// material; one that asks for PNEWDT < 1 in a step stops that step with the particle
+/// and the largest dt it would accept (deform reports, it cannot cut an MPM step).
+#[test]
+fn umat_failures_in_the_solver_are_reported() {
+    if umat_path().is_none() {
+        return;
+    }
+    let e = faulty_solver(2.0, 1.2).unwrap_err().to_string();
+    assert!(
+        e.contains("material `faulty`")
+            && e.contains("initialising the particles' history")
+            && e.contains("PNEWDT = 0.5 < 1")
+            && e.contains("increment 0"),
+        "{e}"
+    );
+    let mut s = faulty_solver(2.0, 1.1).expect("F₁₁ = 1.1 is still accepted");
+    let e = s.step(1e-3).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        matches!(e, deform_core::solver::StepError::MaterialFailed { .. })
+            && msg.contains("material `faulty` failed at particle")
+            && msg.contains("PNEWDT = 0.5 < 1")
+            && msg.contains("increment 1 (t = 0 s, dt = 1e-3 s)")
+            && msg.contains("PNEWDT × dt = 5e-4 s"),
+        "{msg}"
+    );
+}
