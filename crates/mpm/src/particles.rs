@@ -177,3 +177,28 @@ impl<T: Real> Particles<T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The history rows move with their particles when the columns are re-ordered.
+    #[test]
+    fn permute_moves_history_rows_with_their_particles() {
+        let mut p = Particles::<f64>::default();
+        for k in 0..5 {
+            let x = Vec3::new(k as f64, 0.0, 0.0);
+            p.push(x, x, Mat3::zeros(), Mat3::identity(), 1.0, 1.0, 0);
+        }
+        p.history_width = 3;
+        p.history = (0..15).map(|q| q as f64).collect();
+        p.permute(&[3, 0, 4, 1, 2]);
+        for slot in 0..5 {
+            let id = p.id[slot] as usize;
+            assert_eq!(p.x[slot].x, id as f64);
+            let want: Vec<f64> = (0..3).map(|q| (3 * id + q) as f64).collect();
+            assert_eq!(p.history_row(slot), want.as_slice());
+            assert_eq!(p.slot_of[id] as usize, slot);
+        }
+    }
+}
