@@ -440,7 +440,10 @@ fn von_mises_umat_matches_the_built_in_return_state_by_state() {
     hist.init(&Mat3::identity(), 0, &mut row);
     assert!(umat.take_error().is_none());
     assert_eq!(&row[..9], Mat3::<f64>::identity().as_slice());
-    assert_eq!(hist.state_variables(&row)[..9], *Mat3::<f64>::identity().as_slice());
+    assert_eq!(
+        hist.state_variables(&row)[..9],
+        *Mat3::<f64>::identity().as_slice()
+    );
     let mut fe = Mat3::<f64>::identity();
     let mut state = deform_core::PlasticState::default();
     let (mut worst_s, mut worst_a, mut worst_e) = (0.0f64, 0.0f64, 0.0f64);
@@ -533,13 +536,11 @@ fn state_variable_umat_errors_are_clear() {
             h.init(&Mat3::identity(), k as u32, r);
         }
         assert!(law.take_error().is_none());
-        h.advance_batch(
-            &[Mat3::identity(), stretched],
-            &mut rows,
-            &[11, 41],
-            &inc,
-        );
-        let e = law.take_error().expect("the failure is recorded").to_string();
+        h.advance_batch(&[Mat3::identity(), stretched], &mut rows, &[11, 41], &inc);
+        let e = law
+            .take_error()
+            .expect("the failure is recorded")
+            .to_string();
         assert!(
             e.contains(expect)
                 && e.contains("particle 42 (NOEL")
@@ -548,7 +549,13 @@ fn state_variable_umat_errors_are_clear() {
             "{e}"
         );
         let (good, bad) = rows.split_at(h.len());
-        assert!(good.iter().all(|x| x.is_finite()), "the other particle is kept");
-        assert!(bad.iter().all(|x| x.is_nan()), "the failing particle's row is NaN");
+        assert!(
+            good.iter().all(|x| x.is_finite()),
+            "the other particle is kept"
+        );
+        assert!(
+            bad.iter().all(|x| x.is_nan()),
+            "the failing particle's row is NaN"
+        );
     }
 }

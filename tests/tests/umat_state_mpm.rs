@@ -175,7 +175,11 @@ fn umat_state_checkpoint_resumes_bit_identically() {
     }
     let mut ck = Vec::new();
     full.save_state(&mut ck);
-    assert_eq!(&ck[8..12], &2u32.to_le_bytes(), "a history makes it version 2");
+    assert_eq!(
+        &ck[8..12],
+        &2u32.to_le_bytes(),
+        "a history makes it version 2"
+    );
     for _ in 0..120 {
         full.step(DT).unwrap();
     }
@@ -195,7 +199,11 @@ fn umat_state_checkpoint_resumes_bit_identically() {
             .iter()
             .chain(pa.velocities())
             .flat_map(|v| [v.x, v.y, v.z])
-            .chain(pa.deformation_gradients().iter().flat_map(|f| f.iter().copied().collect::<Vec<_>>()))
+            .chain(
+                pa.deformation_gradients()
+                    .iter()
+                    .flat_map(|f| f.iter().copied().collect::<Vec<_>>()),
+            )
             .collect()
     };
     assert!(same(&flat(&full), &flat(&resumed)), "particles differ");
@@ -204,12 +212,18 @@ fn umat_state_checkpoint_resumes_bit_identically() {
     // solver without a history writes version 1, as before version 2 existed.
     let mut plain = solver(builtin_law(false));
     let e = plain.restore_state(&ck).unwrap_err().to_string();
-    assert!(e.contains("history row width") && e.contains("checkpoint 26"), "{e}");
+    assert!(
+        e.contains("history row width") && e.contains("checkpoint 26"),
+        "{e}"
+    );
     let mut v1 = Vec::new();
     plain.save_state(&mut v1);
     assert_eq!(&v1[8..12], &1u32.to_le_bytes());
     let e = resumed.restore_state(&v1).unwrap_err().to_string();
-    assert!(e.contains("history row width") && e.contains("solver 26"), "{e}");
+    assert!(
+        e.contains("history row width") && e.contains("solver 26"),
+        "{e}"
+    );
     plain.restore_state(&v1).unwrap();
 }
 

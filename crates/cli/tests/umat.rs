@@ -209,8 +209,15 @@ fn von_mises_umat_run_resumes_from_a_checkpoint() {
     let (a, b) = (lines(&full), lines(&resumed));
     assert_eq!(a[0], b[0]);
     let first_step: usize = b[1].split(',').next().unwrap().parse().unwrap();
-    assert!(first_step > 50 && b.len() > 100, "resumed at step {first_step}");
-    assert_eq!(&a[first_step..], &b[1..], "series rows differ after the resume");
+    assert!(
+        first_step > 50 && b.len() > 100,
+        "resumed at step {first_step}"
+    );
+    assert_eq!(
+        &a[first_step..],
+        &b[1..],
+        "series rows differ after the resume"
+    );
 }
 
 #[test]
@@ -279,6 +286,9 @@ fn umat_scene_errors_are_located() {
         let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--force"]);
         assert_eq!(out.status.code(), Some(2), "{name}: {}", stderr(&out));
         let e = stderr(&out);
-        assert!(e.contains(expect) && e.contains("scene.toml:"), "{name}: {e}");
+        assert!(
+            e.contains(expect) && e.contains("scene.toml:"),
+            "{name}: {e}"
+        );
     }
 }

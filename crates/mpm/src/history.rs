@@ -87,26 +87,14 @@ pub(crate) fn kirchhoff_one<T: Real>(
     slot: usize,
 ) -> Mat3<T> {
     let mut out = [Mat3::zeros()];
-    law.kirchhoff_batch(
-        &parts.f[slot..slot + 1],
-        row(parts, law, slot),
-        &mut out,
-    );
+    law.kirchhoff_batch(&parts.f[slot..slot + 1], row(parts, law, slot), &mut out);
     out[0]
 }
 
 /// Stored energy density of the particle in `slot` from its F and history row, J/m³.
 #[inline]
-pub(crate) fn energy_one<T: Real>(
-    parts: &Particles<T>,
-    law: &dyn HistoryLaw<T>,
-    slot: usize,
-) -> T {
+pub(crate) fn energy_one<T: Real>(parts: &Particles<T>, law: &dyn HistoryLaw<T>, slot: usize) -> T {
     let mut out = [T::zero()];
-    law.energy_density_batch(
-        &parts.f[slot..slot + 1],
-        row(parts, law, slot),
-        &mut out,
-    );
+    law.energy_density_batch(&parts.f[slot..slot + 1], row(parts, law, slot), &mut out);
     out[0]
 }

@@ -16,8 +16,8 @@
 use deform_core::{Lane4, Mat3, Real, Vec3};
 use rayon::prelude::*;
 
-use crate::history::kirchhoff_one;
 use crate::grid::{local_index, Grid, Node, BLOCK, BLOCK_NODES, LOCAL_NODES};
+use crate::history::kirchhoff_one;
 use crate::kernel::{stencil, Stencil};
 use crate::parallel::DisjointSlice;
 use crate::particles::Particles;

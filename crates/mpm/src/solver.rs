@@ -15,11 +15,11 @@ use crate::error::MpmError;
 use crate::g2p::{g2p, G2pSetup};
 use crate::grid::{Grid, LOCAL_NODES};
 use crate::grid_update::{grid_update, Partial, Walls};
+use crate::history::{energy_one, history_pass, kirchhoff_one};
 use crate::kernel::{Cubic, Quadratic, Stencil};
 use crate::p2g::{p2g, Ctx};
 use crate::params::{Body, Kernel, MaterialGroup, MpmParams, Probe, ToolContact, Transfer, Volume};
 use crate::particles::Particles;
-use crate::history::{energy_one, history_pass, kirchhoff_one};
 use crate::plastic::plastic_pass;
 
 #[derive(Clone, Debug)]
