@@ -239,7 +239,8 @@ pub(crate) fn node_friction(
 ) -> Vector3<f64> {
     let j = Vector3::from(touch.impulse);
     let jn = j.norm();
-    if !(jn > 0.0) {
+    // No impulse (or a NaN one): nothing to do.
+    if jn.is_nan() || jn <= 0.0 {
         return Vector3::zeros();
     }
     let n = j / jn;

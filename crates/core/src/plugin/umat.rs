@@ -422,22 +422,16 @@ impl MaterialFactory for UmatFactory {
                  state variables than nstatv = {nstatv} (set nstatv to the number the routine uses)"
             )));
         }
-        if !(c11.is_finite() && c11 > 0.0)
-            || ret.pnewdt < 1.0
-            || !stress.iter().all(|x| x.is_finite())
-            || !statev_ok
-        {
+        let finite = stress.iter().all(|x| x.is_finite()) && statev_ok;
+        let accepted = c11.is_finite() && c11 > 0.0 && ret.pnewdt >= 1.0 && finite;
+        if !accepted {
             return Err(law.plugin_error(format!(
                 "UMAT `{sym}` at F = I with {sizes} gives DDSDDE(1,1) = {c11:e} (the P-wave \
                  modulus must be finite and > 0), PNEWDT = {} and {} STRESS and STATEV: \
                  the routine rejects these sizes (check `props` and `nstatv` against what \
                  it expects) or misbehaves",
                 ret.pnewdt,
-                if stress.iter().all(|x| x.is_finite()) && statev_ok {
-                    "finite"
-                } else {
-                    "non-finite"
-                }
+                if finite { "finite" } else { "non-finite" }
             )));
         }
         Ok(Arc::new(UmatMaterial { p_wave: c11, ..law }))
