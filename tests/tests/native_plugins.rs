@@ -515,6 +515,24 @@ fn state_variable_umat_errors_are_clear() {
     }
     let e = umat_law_with(vm, &VM[..3], 10).map(|_| ()).unwrap_err();
     assert!(e.contains("NPROPS = 3"), "{e}");
+    // plastic_strain_statev must name one of the state variables.
+    let mut r = MaterialRegistry::new();
+    let name = deform_core::plugin::umat::load_umat(&mut r, vm).unwrap();
+    let mut p = Params::new()
+        .with("nstatv", 10.0)
+        .with("plastic_strain_statev", 11.0);
+    for (k, v) in VM.iter().enumerate() {
+        p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
+    }
+    let e = r
+        .create::<f64>(&name, p)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("plastic_strain_statev") && e.contains("1 to nstatv = 10"),
+        "{e}"
+    );
     let Some(faulty) = umat_path(deform_native_plugins::umat_faulty(), "faulty UMAT") else {
         return;
     };

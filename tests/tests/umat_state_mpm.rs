@@ -31,7 +31,9 @@ fn umat_path() -> Option<&'static Path> {
 fn umat_law(path: &Path) -> Arc<dyn Material<f64>> {
     let mut r = MaterialRegistry::new();
     let name = deform_core::plugin::umat::load_umat(&mut r, path).unwrap();
-    let mut p = Params::new().with("nstatv", 10.0);
+    let mut p = Params::new()
+        .with("nstatv", 10.0)
+        .with("plastic_strain_statev", 10.0);
     for (k, v) in VM.iter().enumerate() {
         p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
     }
@@ -163,6 +165,33 @@ fn von_mises_umat_body_matches_the_built_in_body() {
     assert!(worst_p < 1e-9, "momentum differs by {worst_p:e}");
     assert!(worst_x < 1e-12, "positions differ by {worst_x:e} m");
     assert!(worst_a < 1e-9 * alpha_max, "α differs by {worst_a:e}");
+    // Frames: the same Cauchy stress, J and (through plastic_strain_statev = 10) the
+    // same plastic strain.
+    let (mut fa, mut fb) = (Default::default(), Default::default());
+    a.frame(&mut fa);
+    b.frame(&mut fb);
+    let (fa, fb): (
+        deform_core::solver::FrameData,
+        deform_core::solver::FrameData,
+    ) = (fa, fb);
+    let s_scale = fa
+        .stress
+        .iter()
+        .flatten()
+        .map(|q| q.abs())
+        .fold(0.0, f64::max);
+    let mut worst_frame = 0.0f64;
+    for i in 0..fa.id.len() {
+        for k in 0..9 {
+            worst_frame = worst_frame.max((fa.stress[i][k] - fb.stress[i][k]).abs() / s_scale);
+        }
+        worst_frame = worst_frame.max((fa.jacobian[i] - fb.jacobian[i]).abs());
+        worst_frame = worst_frame.max((fa.plastic_strain[i] - fb.plastic_strain[i]).abs());
+    }
+    let ep_max = fb.plastic_strain.iter().cloned().fold(0.0, f64::max);
+    println!("frames: largest difference {worst_frame:e}, largest plastic_strain {ep_max}");
+    assert!(ep_max > 0.02);
+    assert!(worst_frame < 1e-9, "frames differ by {worst_frame:e}");
 }
 
 #[test]

@@ -1073,9 +1073,17 @@ impl<T: Real> Solver for MpmSolver<T> {
                 let dev = sigma - Mat3::identity() * (sigma.trace() / 3.0);
                 frame.position[id] = std::array::from_fn(|d| pa.x[s][d].to_f64());
                 frame.velocity[id] = std::array::from_fn(|d| pa.v[s][d].to_f64());
-                let (vr, ep) = pa.plastic.get(s).map_or((1.0, 0.0), |p| {
-                    (p.volume_ratio.to_f64(), p.plastic_strain.to_f64())
-                });
+                let (vr, ep) = match history {
+                    // F is the total gradient; the law may name its plastic strain.
+                    Some(h) => (
+                        1.0,
+                        h.plastic_strain(crate::history::row(pa, h, s))
+                            .map_or(0.0, |q| q.to_f64()),
+                    ),
+                    None => pa.plastic.get(s).map_or((1.0, 0.0), |p| {
+                        (p.volume_ratio.to_f64(), p.plastic_strain.to_f64())
+                    }),
+                };
                 frame.jacobian[id] = je * vr;
                 frame.von_mises[id] = (1.5 * dev.norm_squared()).sqrt();
                 frame.plastic_strain[id] = ep;

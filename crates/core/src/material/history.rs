@@ -66,4 +66,10 @@ pub trait HistoryLaw<T: Real>: Send + Sync {
     /// The state variables inside a row (the part a user asked for, e.g. a UMAT's
     /// STATEV), for tests and output.
     fn state_variables<'a>(&self, h: &'a [T]) -> &'a [T];
+
+    /// The equivalent plastic strain in a row, if the law knows which scalar it is
+    /// (frames write it as `plastic_strain`). Default `None`.
+    fn plastic_strain(&self, _h: &[T]) -> Option<T> {
+        None
+    }
 }

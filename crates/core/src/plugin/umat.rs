@@ -25,7 +25,9 @@
 //!   the virgin state); in every MPM step it calls it with DFGRD0 = F_n, DFGRD1 = F_{n+1},
 //!   STRESS = σ_n, SSE = SSE_n, STATEV = STATEV_n, DTIME = dt, TIME = (t_n, t_n),
 //!   KINC = the step number, NOEL = the particle's id + 1, and stores σ_{n+1}, SSE and
-//!   STATEV_{n+1}. The rows move with the particles and are written into checkpoints.
+//!   STATEV_{n+1}. The rows move with the particles and are written into checkpoints;
+//!   `plastic_strain_statev = k` names STATEV(k) as the equivalent plastic strain, which
+//!   frames then carry as `plastic_strain`.
 //!   Only the MPM solver in `f64` runs such a law (SPH refuses it with a located error);
 //!   its point-wise [`Material`] methods give the response from the virgin state in one
 //!   increment (STATEV = 0, DFGRD0 = DFGRD1 = F), which is what the CFL estimate and the
@@ -338,12 +340,21 @@ pub fn load_umat(registry: &mut MaterialRegistry, path: &Path) -> Result<String,
         summary: format!("Abaqus UMAT `{}` of {}", lib.symbol, lib.path),
         energy: "SSE as returned by the routine".into(),
         source: lib.path.clone(),
-        params: vec![ParamSpec::non_negative(
-            "nstatv",
-            "1",
-            "number of solution-dependent state variables STATEV (0: a stress function of F)",
-        )
-        .with_default(0.0)],
+        params: vec![
+            ParamSpec::non_negative(
+                "nstatv",
+                "1",
+                "number of solution-dependent state variables STATEV (0: a stress function of F)",
+            )
+            .with_default(0.0),
+            ParamSpec::non_negative(
+                "plastic_strain_statev",
+                "1",
+                "k: STATEV(k) is the equivalent plastic strain, written as the frames' \
+                 `plastic_strain` (0: none)",
+            )
+            .with_default(0.0),
+        ],
         origin: lib.path.clone(),
     };
     registry.register(Arc::new(UmatFactory { lib, info }))?;
@@ -376,6 +387,17 @@ impl MaterialFactory for UmatFactory {
             });
         }
         let nstatv = nstatv as usize;
+        let k = params.take_spec(model, &self.info.params[1])?;
+        if k.fract() != 0.0 || k > nstatv as f64 {
+            return Err(MaterialError::OutOfRange {
+                param: "plastic_strain_statev".into(),
+                value: k,
+                allowed: format!(
+                    "0 (none) or the index of a state variable, 1 to nstatv = {nstatv}"
+                ),
+            });
+        }
+        let plastic_strain_statev = (k > 0.0).then(|| k as usize - 1);
         let mut props = Vec::new();
         let mut keys = Vec::new();
         while params.contains(&prop_key(props.len() + 1)) {
@@ -385,11 +407,13 @@ impl MaterialFactory for UmatFactory {
         }
         let mut accepted: Vec<&str> = keys.iter().map(String::as_str).collect();
         accepted.push("nstatv");
+        accepted.push("plastic_strain_statev");
         params.finish(model, &accepted)?;
         let law = UmatMaterial {
             lib: self.lib.clone(),
             props,
             nstatv,
+            plastic_strain_statev,
             p_wave: 0.0,
             error: Mutex::new(None),
         };
@@ -450,6 +474,8 @@ struct UmatMaterial {
     lib: Arc<UmatLibrary>,
     props: Vec<f64>,
     nstatv: usize,
+    /// 0-based index of the STATEV that is the equivalent plastic strain, if any.
+    plastic_strain_statev: Option<usize>,
     p_wave: f64,
     error: Mutex<Option<MaterialError>>,
 }
@@ -725,5 +751,10 @@ impl HistoryLaw<f64> for UmatMaterial {
 
     fn state_variables<'a>(&self, h: &'a [f64]) -> &'a [f64] {
         &h[ROW_STATEV..]
+    }
+
+    /// STATEV(`plastic_strain_statev`), when the scene names one.
+    fn plastic_strain(&self, h: &[f64]) -> Option<f64> {
+        self.plastic_strain_statev.map(|k| h[ROW_STATEV + k])
     }
 }
