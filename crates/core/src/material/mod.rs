@@ -2,8 +2,10 @@
 //!
 //! A [`Material`] is a hyperelastic strain-energy density Ψ(F) with its first
 //! Piola–Kirchhoff stress P = ∂Ψ/∂F and the directional derivative dP(F)[dF], an
-//! optional stress bound, an optional multiplicative plastic return, and a wave-speed
-//! estimate for the CFL limit. Solvers consume materials only through this trait,
+//! optional stress bound, an optional multiplicative plastic return, an optional
+//! per-particle history for laws whose stress depends on the deformation path
+//! ([`history`], e.g. an Abaqus UMAT with state variables), and a wave-speed estimate
+//! for the CFL limit. Solvers consume materials only through this trait,
 //! mostly through the *batched* methods, so a group of particles that share a material
 //! costs one (possibly dynamic) call per batch, and the per-particle loop inside is
 //! monomorphised for the concrete law.
@@ -18,12 +20,14 @@
 
 pub mod conformance;
 mod error;
+pub mod history;
 pub mod invariants;
 pub mod isotropic;
 mod params;
 mod registry;
 
 pub use error::MaterialError;
+pub use history::{HistoryLaw, Increment};
 pub use params::{
     lame, lame_from_params, ParamSpec, ParamValue, Params, DENSITY, ELASTIC_SPECS, LAMBDA, MU,
     POISSON_RATIO, YOUNGS_MODULUS,
@@ -130,6 +134,14 @@ pub trait Material<T: Real>: Send + Sync {
     /// ‖dev τ‖ / (√(2/3) σ_y(α)) − 1 for von Mises). `None` for elastic laws. Used by
     /// the conformance checks and by diagnostics; solvers need not call it.
     fn yield_function(&self, _fe: &Mat3<T>, _state: &PlasticState<T>) -> Option<T> {
+        None
+    }
+
+    /// The law's per-particle history, if its stress depends on the deformation path
+    /// and not on F alone (an Abaqus UMAT with state variables; `history.rs` has the
+    /// solver's contract). `None` (the default): a stress function of F, with the
+    /// optional plastic return above.
+    fn history(&self) -> Option<&dyn HistoryLaw<T>> {
         None
     }
 
