@@ -172,7 +172,11 @@ fn the_rule_says_where_the_default_resolution_tears_a_band_four_cells_thick() {
 #[test]
 fn five_particles_per_cell_in_plane_and_the_particle_contact_hold_a_band_at_stretch_3() {
     let dir = scratch("band-remedy");
-    let text = replace(BAND, "dx = 0.0015\n", "dx = 0.0015\ntool_contact = \"particle\"\n");
+    let text = replace(
+        BAND,
+        "dx = 0.0015\n",
+        "dx = 0.0015\ntool_contact = \"particle\"\n",
+    );
     let text = replace(
         &text,
         "expected_stretch = 3\n",

@@ -318,7 +318,11 @@ fn a_bare_umat_name_is_the_file_beside_the_scene_not_a_search() {
     ] {
         let here = dir.join("here");
         let material = format!("model = \"umat\"\nplugin = \"{plugin}\"\n{props}");
-        let text = replace(&scene(&material), "dir = \"out\"", &format!("dir = \"out-{name}\""));
+        let text = replace(
+            &scene(&material),
+            "dir = \"out\"",
+            &format!("dir = \"out-{name}\""),
+        );
         std::fs::write(here.join("scene.toml"), text).unwrap();
         let out = deform()
             .current_dir(&here)
