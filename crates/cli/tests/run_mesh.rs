@@ -21,7 +21,7 @@ fn short_copy(dir: &Path, name: &str, end_time: &str) -> std::path::PathBuf {
         .unwrap();
     }
     let text = scene_text(name);
-    let text = replace(&text, "end_time = 0.19", &format!("end_time = {end_time}"));
+    let text = replace(&text, "end_time = 0.39", &format!("end_time = {end_time}"));
     let text = replace(
         &text,
         "frame_every = 0.005",

@@ -126,7 +126,7 @@ fn the_shipped_pinch_lifts_the_dough() {
     let weight: f64 = sim.particles().masses().iter().sum::<f64>() * 9.81;
     let (mut y_lift, mut p0) = (None, 0.0);
     let (mut up, mut tab, mut time) = (0.0, 0.0, 0.0);
-    while sim.time() < 0.19 - 1e-9 {
+    while sim.time() < 0.39 - 1e-9 {
         let info = sim.step().unwrap();
         let t = sim.time();
         if y_lift.is_none() && t >= 0.04 {
@@ -153,6 +153,11 @@ fn the_shipped_pinch_lifts_the_dough() {
     );
     assert!(rise > 0.008, "rose {rise} m of 0.01");
     assert!(tab.abs() < 0.01 * weight, "the table still carries {tab} N");
+    // Held aloft for 270 ms, the fingers carry the weight (the bounce averages out).
+    assert!(
+        (up - weight).abs() < 0.05 * weight,
+        "the fingers carry {up} N of the weight {weight} N"
+    );
     // Momentum balance of the held ball: fingers − weight = d p / dt (it bounces).
     assert!(
         (up - weight - dp).abs() < 0.05 * weight,
