@@ -292,3 +292,24 @@ fn umat_scene_errors_are_located() {
         );
     }
 }
+
+/// The numerical-fracture watch leaves a material with state variables alone (it may be
+/// plastic and neck), as it does a built-in plastic one, and watches the elastic one.
+#[test]
+fn fracture_watch_skips_a_umat_with_state_variables() {
+    let Some(lib) = von_mises_lib() else { return };
+    let [builtin, umat, elastic] = von_mises_materials(lib);
+    let mut text = scene(&umat.1);
+    for (name, m) in [("plastic", &builtin.1), ("jelly", &elastic.1)] {
+        text.push_str(&format!(
+            "\n[[material]]\nname = \"{name}\"\n{m}density = 1000.0\n\n[[body]]\nmaterial = \"{name}\"\nshape = \"box\"\nmin = [0.2, 0.3, 0.2]\nmax = [0.3, 0.4, 0.3]\n"
+        ));
+    }
+    let scene = deform_core::scene::Scene::parse(&text, "scene.toml").unwrap();
+    let registry = deform_cli::build::registry(&scene).unwrap();
+    let laws = scene.resolve_materials::<f64>(&registry).unwrap();
+    assert!(laws[0].history().is_some());
+    let (watched, _) = deform_cli::driver::fracture_watch(&scene, &laws).unwrap();
+    let names: Vec<&str> = watched.iter().map(|(_, l)| l.as_str()).collect();
+    assert_eq!(names, ["material `jelly` (body 3)"], "{names:?}");
+}
