@@ -297,4 +297,68 @@ mod tests {
             assert!((j - f.determinant()).abs() < 1e-12);
         }
     }
+
+    /// A law with a history whose point-wise tangent must not be probed (it panics).
+    struct Historic;
+
+    impl Material<f64> for Historic {
+        fn energy_density(&self, _f: &Mat3<f64>) -> f64 {
+            0.0
+        }
+        fn first_piola(&self, _f: &Mat3<f64>) -> Mat3<f64> {
+            Mat3::zeros()
+        }
+        fn first_piola_differential(&self, _f: &Mat3<f64>, _df: &Mat3<f64>) -> Mat3<f64> {
+            panic!("the CFL estimate probed the tangent of a law with a history")
+        }
+        fn p_wave_modulus(&self) -> f64 {
+            3000.0
+        }
+        fn history(&self) -> Option<&dyn deform_core::material::HistoryLaw<f64>> {
+            Some(self)
+        }
+    }
+
+    impl deform_core::material::HistoryLaw<f64> for Historic {
+        fn len(&self) -> usize {
+            1
+        }
+        fn init(&self, _f: &Mat3<f64>, _id: u32, _h: &mut [f64]) {}
+        fn advance_batch(
+            &self,
+            _f: &[Mat3<f64>],
+            _h: &mut [f64],
+            _ids: &[u32],
+            _inc: &deform_core::material::Increment,
+        ) {
+        }
+        fn kirchhoff_batch(&self, _f: &[Mat3<f64>], _h: &[f64], out: &mut [Mat3<f64>]) {
+            out.fill(Mat3::zeros());
+        }
+        fn energy_density_batch(&self, _f: &[Mat3<f64>], _h: &[f64], out: &mut [f64]) {
+            out.fill(0.0);
+        }
+        fn state_variables<'a>(&self, h: &'a [f64]) -> &'a [f64] {
+            h
+        }
+    }
+
+    /// For a law with a history the estimate is max(c₀, c_geo) of the total F, without
+    /// the tangent probe (its point-wise tangent is that of the virgin state).
+    #[test]
+    fn a_law_with_a_history_is_not_probed() {
+        let (mut p, _, _) =
+            one_particle(Mat3::from_diagonal(&deform_core::Vec3::new(1.5, 1.0, 1.0)));
+        let g = vec![MaterialGroup {
+            name: "historic".into(),
+            law: Arc::new(Historic) as Arc<dyn Material<f64>>,
+            density: 1000.0,
+        }];
+        let c0 = (3000.0f64 / 1000.0).sqrt();
+        let c = current_wave_speed(&p, &g, &[c0], &mut Vec::new());
+        assert!((c - 1.5 * c0).abs() <= 1e-12 * c0, "{c} vs {}", 1.5 * c0);
+        p.f[1] = Mat3::identity();
+        let c = current_wave_speed(&p, &g, &[c0], &mut Vec::new());
+        assert!((c - c0).abs() <= 1e-12 * c0, "{c} vs {c0}");
+    }
 }
