@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # The Python package's tests (`python/tests`), as CI runs them: a fresh virtual
-# environment in target/pyenv, the package with its test extras installed by
+# environment in target/pyenv (CARGO_TARGET_DIR/pyenv when that is set), the package
+# with its test extras installed by
 # `pip install ./python[test]` (pip fetches maturin and builds the extension), the
 # `deform` binary the tests compare with, then pytest. `.ci/run` calls this after the
 # Rust tests. PYTHON picks the interpreter (default python3, >= 3.9).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
-VENV=target/pyenv
+TARGET=${CARGO_TARGET_DIR:-$PWD/target}
+VENV=$TARGET/pyenv
 "$PY" --version
 rm -rf "$VENV"
 "$PY" -m venv "$VENV"
@@ -16,7 +18,7 @@ rm -rf "$VENV"
 # resolve other features and rebuild the dependencies).
 cargo test --workspace --release --no-run
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "./python[test]"
-export DEFORM_BIN="$PWD/target/release/deform"
+export DEFORM_BIN="$TARGET/release/deform"
 # Ray: no usage reporting, and no dashboard in the tests (ray.init in test_sweep.py).
 export RAY_USAGE_STATS_ENABLED=0
 # From the repository root, so that `import deform` is the installed package and not
