@@ -59,6 +59,6 @@ def test_deform_run_writes_the_cli_files(deform_bin, pinch_scene, tmp_path: Path
     assert a == b
     assert summary["steps"] == 360
     assert summary["stop_reason"] == "completed"
-    assert summary["frames"] == len(list((tmp_path / "py").glob("*.vtu")))
+    assert summary["frames"] == len(list((tmp_path / "py").glob("frame_*.vtu")))
     for f in sorted((tmp_path / "cli").glob("*.vtu")):
         assert f.read_bytes() == (tmp_path / "py" / f.name).read_bytes()
