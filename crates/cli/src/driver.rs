@@ -288,7 +288,15 @@ pub fn run(
                     progress.println(&format!("checkpoint not written: {e}"));
                 }
                 last_checkpoint_step = Some(steps);
-                next_checkpoint = Some(((t / every).floor() + 1.0) * every);
+                // The next multiple of `every` after the one just written, by its index:
+                // t may lie a hair below `due` (accepted by the tolerance above), where
+                // floor(t / every) + 1 would give `due` again and checkpoint the next
+                // step too.
+                let mut k = (due / every).round() + 1.0;
+                while t >= k * every * (1.0 - 1e-12) {
+                    k += 1.0;
+                }
+                next_checkpoint = Some(k * every);
             }
         }
 

@@ -307,3 +307,43 @@ fn realtime_mode_steps_at_the_cfl_limit_and_reports_the_factor() {
     assert!((rows.last().unwrap()[t_c] - 0.1).abs() < 1e-12);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--checkpoint-every` writes one checkpoint per interval, also when the step's time
+/// lands a hair below the multiple (100 steps of 1e-4 s sum to 0.009999999999999995 s):
+/// 300 fixed steps with a checkpoint every 0.01 s give exactly the checkpoints after
+/// steps 100, 200 and 300 (it used to write one after step 101 too).
+#[test]
+fn one_checkpoint_per_interval_when_the_time_lands_just_below_it() {
+    let dir = scratch("checkpoint-every");
+    let p = jelly(&dir, "0.03", "");
+    let text = replace(
+        &std::fs::read_to_string(&p).unwrap(),
+        "dt = \"auto\"",
+        "dt = 1e-4",
+    );
+    std::fs::write(&p, text).unwrap();
+    let out = run_in(
+        &dir,
+        &["run", "scene.toml", "--quiet", "--checkpoint-every", "0.01"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let names = checkpoints(&dir.join("out"));
+    let steps: Vec<&str> = names
+        .iter()
+        .map(|n| {
+            n.trim_start_matches("checkpoint_")
+                .split('_')
+                .next()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(steps.len(), 3, "{names:?}");
+    assert!(
+        steps
+            .iter()
+            .map(|s| s.trim_start_matches('0'))
+            .eq(["100", "200", "300"]),
+        "{names:?}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
