@@ -75,6 +75,18 @@ fn is_run_file(name: &str) -> bool {
         || name == "summary.json"
 }
 
+/// The `.pvd` index at `path` written by an earlier run (empty if there is none); `what`
+/// names it in the error for a file deform did not write ("frame", "tool").
+fn read_index(path: &Path, what: &str) -> Result<PvdIndex, OutputError> {
+    match std::fs::read_to_string(path) {
+        Ok(text) => PvdIndex::parse(&text).ok_or_else(|| {
+            OutputError::foreign(path, &format!("not a {what} index written by deform"))
+        }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(PvdIndex::default()),
+        Err(e) => Err(OutputError::io(path, e)),
+    }
+}
+
 /// The files of one run in one directory: `frame_NNNNN.vtu` + `frames.pvd`,
 /// `tools_NNNNN.vtu` + `tools.pvd` (when the scene has colliders, [`RunOutput::with_tools`]),
 /// `series.csv`, `summary.json`.
@@ -148,24 +160,12 @@ impl RunOutput {
     ) -> Result<Self, OutputError> {
         std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
         let index = dir.join("frames.pvd");
-        let mut pvd = match std::fs::read_to_string(&index) {
-            Ok(text) => PvdIndex::parse(&text).ok_or_else(|| {
-                OutputError::foreign(&index, "not a frame index written by deform")
-            })?,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => PvdIndex::default(),
-            Err(e) => return Err(OutputError::io(&index, e)),
-        };
+        let mut pvd = read_index(&index, "frame")?;
         let series = SeriesWriter::resume(&dir.join("series.csv"), extra_columns, step)?;
         pvd.truncate_after(time);
         pvd.write(&index)?;
         let tools_index = dir.join("tools.pvd");
-        let mut tools_pvd = match std::fs::read_to_string(&tools_index) {
-            Ok(text) => PvdIndex::parse(&text).ok_or_else(|| {
-                OutputError::foreign(&tools_index, "not a tool index written by deform")
-            })?,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => PvdIndex::default(),
-            Err(e) => return Err(OutputError::io(&tools_index, e)),
-        };
+        let mut tools_pvd = read_index(&tools_index, "tool")?;
         tools_pvd.truncate_after(time);
         if !tools_pvd.entries().is_empty() {
             tools_pvd.write(&tools_index)?;
