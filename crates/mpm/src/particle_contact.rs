@@ -133,8 +133,12 @@ pub(crate) fn normal_pass<T: Real>(
             for (((((x, v), m), vol), mat), t) in items.zip(ts.iter_mut()) {
                 let xf = x.map(|q| q.to_f64());
                 for (ci, c) in colliders.iter().enumerate() {
+                    // Cheap rejects before the particle radius r = ½ V⁰^(1/3) is
+                    // formed: the bounding box, then the distance.
+                    if c.is_far(&xf, reach) {
+                        continue;
+                    }
                     let (d, normal) = c.signed_distance(&xf);
-                    // Cheap reject before the particle radius r = ½ V⁰^(1/3) is formed.
                     if d >= reach {
                         continue;
                     }

@@ -72,6 +72,10 @@ pub(crate) fn push_out<T: Real>(
                         continue;
                     }
                     let mut xf = x.map(|q| q.to_f64());
+                    // Outside the bounding box φ > 0 ≥ −depth: nothing to do.
+                    if c.is_far(&xf, 0.0) {
+                        continue;
+                    }
                     let (mut phi, mut normal) = c.signed_distance(&xf);
                     if phi >= -depth {
                         continue;

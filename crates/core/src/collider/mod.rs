@@ -87,8 +87,22 @@ impl Collider {
     /// Pose, linear and angular velocity at time `t` (s).
     pub fn state(&self, t: f64) -> ColliderState {
         let (pose, linear_velocity, angular_velocity) = self.motion.evaluate(t);
+        let shape = self.shape.prepared();
+        let bounds = shape.local_bounds().map(|(centre, half)| {
+            // The rotated local box: centre R c + p, half extents Σ_j |R_ij| e_j, padded
+            // by a relative 1e-9 so that rounding never moves a face inward.
+            let r = pose.orientation.to_rotation_matrix();
+            let c = pose.position + r * centre;
+            let e = r.matrix().abs() * half;
+            let pad = 1e-9 * (e.amax() + c.amax()) + f64::MIN_POSITIVE;
+            (
+                std::array::from_fn(|d| c[d] - e[d] - pad),
+                std::array::from_fn(|d| c[d] + e[d] + pad),
+            )
+        });
         ColliderState {
-            shape: self.shape.prepared(),
+            shape,
+            bounds,
             rotation_inv: pose.orientation.inverse(),
             reference: pose.position + pose.orientation * Vector3::from(self.reference_point),
             pose,
@@ -159,6 +173,9 @@ pub struct ColliderState {
     pub reference: Vector3<f64>,
     shape: Shape,
     rotation_inv: UnitQuaternion<f64>,
+    /// World-frame box (low, high corners, m) that holds the solid at this instant;
+    /// `None` when it is unbounded.
+    bounds: Option<([f64; 3], [f64; 3])>,
 }
 
 /// A point inside a collider: outward surface normal and the collider's velocity there.
@@ -173,6 +190,17 @@ pub struct Contact {
 }
 
 impl ColliderState {
+    /// Whether world point `x` is certainly farther than `margin` (m, ≥ 0) from the
+    /// solid: outside its bounding box grown by `margin`. A cheap test to skip
+    /// [`Self::signed_distance`], whose φ is then > `margin`.
+    #[inline]
+    pub fn is_far(&self, x: &Vector3<f64>, margin: f64) -> bool {
+        match &self.bounds {
+            None => false,
+            Some((lo, hi)) => (0..3).any(|d| x[d] < lo[d] - margin || x[d] > hi[d] + margin),
+        }
+    }
+
     /// Signed distance and outward normal (world frame) at world point `x`.
     pub fn signed_distance(&self, x: &Vector3<f64>) -> (f64, Vector3<f64>) {
         let local = self.rotation_inv * (x - self.pose.position);
@@ -188,6 +216,9 @@ impl ColliderState {
     /// `Some(contact)` when `x` is inside the solid or on its surface (φ ≤ 0).
     #[inline]
     pub fn contact(&self, x: &Vector3<f64>) -> Option<Contact> {
+        if self.is_far(x, 0.0) {
+            return None;
+        }
         let (distance, normal) = self.signed_distance(x);
         (distance <= 0.0).then(|| Contact {
             distance,
@@ -242,6 +273,7 @@ pub fn project_velocity(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::Arc;
 
     fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
         Vector3::new(x, y, z)
@@ -284,6 +316,72 @@ mod tests {
             project_velocity(Boundary::Slip, 0.0, &v(2.0, 0.0, 0.0), &vc, &n),
             v(2.0, 1.0, 0.0)
         );
+    }
+
+    /// The bounding-box reject never skips a point the solid reaches: wherever
+    /// `is_far(x, margin)` holds, φ(x) > margin, for every shape under a rotated pose
+    /// (the mesh through its sampled field); and it does reject far points.
+    #[test]
+    fn the_bounding_box_reject_is_conservative() {
+        let mesh = TriangleMesh::cuboid([0.03, 0.01, 0.02]);
+        let shapes = [
+            Shape::Box {
+                half_extents: [0.03, 0.01, 0.02],
+            },
+            Shape::Sphere { radius: 0.02 },
+            Shape::Cylinder {
+                radius: 0.01,
+                half_height: 0.03,
+                axis: [1.0, 2.0, 0.5],
+            },
+            Shape::Mesh {
+                sdf: Arc::new(MeshSdf::from_mesh(&mesh, 0.004, 0.008).unwrap()),
+            },
+            Shape::HalfSpace {
+                normal: [0.0, 1.0, 0.0],
+            },
+        ];
+        let pose = Pose::new([0.1, -0.05, 0.02], {
+            let q = UnitQuaternion::from_euler_angles(0.3, -0.7, 1.1);
+            [q.w, q.i, q.j, q.k]
+        });
+        // A fixed pseudo-random sequence of points around the pose.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for shape in shapes {
+            let bounded = !matches!(shape, Shape::HalfSpace { .. });
+            let c = Collider {
+                name: "c".into(),
+                shape,
+                motion: Motion::Static { pose },
+                boundary: Boundary::Slip,
+                friction: 0.0,
+                reference_point: [0.0; 3],
+            }
+            .state(0.0);
+            let (mut far, mut tested) = (0, 0);
+            for _ in 0..20_000 {
+                let x = pose.position + v(next() - 0.5, next() - 0.5, next() - 0.5) * 0.16;
+                for margin in [0.0, 0.003] {
+                    tested += 1;
+                    if c.is_far(&x, margin) {
+                        far += 1;
+                        let (phi, _) = c.signed_distance(&x);
+                        assert!(phi > margin, "{:?}: φ = {phi} at {x:?}", c.shape);
+                    }
+                }
+            }
+            if bounded {
+                assert!(far > tested / 2, "{:?}: only {far} of {tested}", c.shape);
+            } else {
+                assert_eq!(far, 0);
+            }
+        }
     }
 
     #[test]

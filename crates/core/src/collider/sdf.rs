@@ -163,6 +163,15 @@ impl MeshSdf {
     }
 
     #[inline(always)]
+    /// Centre and half extents (m, local frame) of the sampled box, which holds the
+    /// solid: outside it the field is positive.
+    pub(crate) fn bounds(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let half = Vector3::from(std::array::from_fn(|d| {
+            0.5 * (self.dims[d] - 1) as f64 * self.spacing
+        }));
+        (Vector3::from(self.origin) + half, half)
+    }
+
     fn at(&self, i: usize, j: usize, k: usize) -> f64 {
         self.values[(i * self.dims[1] + j) * self.dims[2] + k]
     }

@@ -106,6 +106,28 @@ impl Shape {
     }
 
     /// Signed distance (m, negative inside) and outward unit normal at local point `p`.
+    /// Centre and half extents (m, local frame) of an axis-aligned box that holds the
+    /// solid; `None` for the unbounded half-space. Directions must have been
+    /// normalised ([`Shape::prepared`]).
+    pub(crate) fn local_bounds(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        match *self {
+            Shape::HalfSpace { .. } => None,
+            Shape::Box { half_extents } => Some((Vector3::zeros(), half_extents.into())),
+            Shape::Sphere { radius } => Some((Vector3::zeros(), Vector3::repeat(radius))),
+            Shape::Cylinder {
+                radius,
+                half_height,
+                axis,
+            } => Some((
+                Vector3::zeros(),
+                Vector3::from(
+                    axis.map(|a| a.abs() * half_height + radius * (1.0 - a * a).max(0.0).sqrt()),
+                ),
+            )),
+            Shape::Mesh { ref sdf } => Some(sdf.bounds()),
+        }
+    }
+
     /// Directions must have been normalised ([`Shape::prepared`]).
     pub fn signed_distance(&self, p: &Vector3<f64>) -> (f64, Vector3<f64>) {
         match *self {
