@@ -179,6 +179,41 @@ pub fn first_step(solver: &dyn Solver, scene: &Scene) -> u64 {
     })
 }
 
+/// Fills `row` from the solver's state: the time, the diagnostics, and the extra columns
+/// in the order of `Scene::extra_series_columns` (each collider's force, each probe's
+/// reading, then with `torques` (MPM) each collider's torque). `step` and `dt` are the
+/// caller's. `deform run` and `deform fit --scene` read their series through it.
+pub fn fill_row(
+    solver: &dyn Solver,
+    torques: bool,
+    wrenches: &mut Vec<Wrench>,
+    probes: &mut Vec<ProbeReading>,
+    row: &mut SeriesRow,
+) {
+    let d = solver.diagnostics();
+    solver.collider_wrenches(wrenches);
+    solver.probe_readings(probes);
+    row.time = solver.time();
+    row.kinetic_energy = d.kinetic_energy;
+    row.elastic_energy = d.elastic_energy;
+    row.momentum = d.momentum;
+    row.com = d.center_of_mass;
+    row.extra.clear();
+    for w in wrenches.iter() {
+        row.extra.extend_from_slice(&w.force);
+    }
+    for p in probes.iter() {
+        row.extra.extend_from_slice(&p.position);
+        row.extra.extend_from_slice(&p.velocity);
+        row.extra.extend_from_slice(&p.force);
+    }
+    if torques {
+        for w in wrenches.iter() {
+            row.extra.extend_from_slice(&w.torque);
+        }
+    }
+}
+
 /// Runs `solver` to the scene's end time, writing into `out`. An output continued
 /// from an earlier run (`RunOutput::resume`, frames already indexed) gets no frame
 /// at the start time: its next frame is the one the uninterrupted run wrote next.
@@ -301,30 +336,9 @@ pub fn run(
         }
 
         if steps % series_every == 0 {
-            let d = solver.diagnostics();
-            solver.collider_wrenches(&mut wrenches);
-            solver.probe_readings(&mut probes);
+            fill_row(&*solver, torques, &mut wrenches, &mut probes, &mut row);
             row.step = step0 + steps;
-            row.time = t;
             row.dt = dt;
-            row.kinetic_energy = d.kinetic_energy;
-            row.elastic_energy = d.elastic_energy;
-            row.momentum = d.momentum;
-            row.com = d.center_of_mass;
-            row.extra.clear();
-            for w in &wrenches {
-                row.extra.extend_from_slice(&w.force);
-            }
-            for p in &probes {
-                row.extra.extend_from_slice(&p.position);
-                row.extra.extend_from_slice(&p.velocity);
-                row.extra.extend_from_slice(&p.force);
-            }
-            if torques {
-                for w in &wrenches {
-                    row.extra.extend_from_slice(&w.torque);
-                }
-            }
             out.push_row(&row);
         }
 

@@ -10,7 +10,9 @@
 //! * [`problem`]: residuals (absolute or relative, per-mode weights) and the Jacobian
 //!   (analytic from the law's sensitivities, else finite differences);
 //! * [`fit`]: the identifiability check, Levenberg–Marquardt, standard errors, errors;
-//! * [`stability`]: the Drucker check along each mode.
+//! * [`stability`]: the Drucker check along each mode;
+//! * [`simulator`]: fits through the simulator (`deform fit --scene`): the target
+//!   series, its interpolation and residual, and Nelder–Mead over bounded parameters.
 
 // `!(x > 0)` is deliberate: NaN input must take the "invalid" branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -20,6 +22,7 @@ mod error;
 pub mod fit;
 pub mod param;
 pub mod problem;
+pub mod simulator;
 pub mod stability;
 
 pub use error::FitError;

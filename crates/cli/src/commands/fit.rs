@@ -9,6 +9,10 @@
 //! Fits a registered law to homogeneous test data (`deform_fit`), prints a table, and
 //! writes `DIR/fit.json` and one SVG per mode of the data (`DIR/<mode>.svg`: data
 //! against the fitted curve). Bad input is one located line with exit code 2.
+//!
+//! With `--scene S.toml --target SERIES.csv --column NAME` instead of `--model`/`--data`,
+//! the parameters are those of the scene's materials (`<material>.<key>=START:MIN:MAX`)
+//! and the fit runs through the simulator (`fit_scene`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -26,10 +30,43 @@ pub struct FitArgs {
     /// The law to fit (a name of `deform materials`).
     #[arg(long, value_name = "M")]
     pub model: Option<String>,
+    /// Fit through the simulator instead: the scene whose materials' parameters are
+    /// adjusted (`--param <material>.<key>=START:MIN:MAX`), with --target and --column.
+    #[arg(
+        long,
+        value_name = "S.toml",
+        conflicts_with_all = ["model", "data", "fix", "weights", "plugins"]
+    )]
+    pub scene: Option<PathBuf>,
+    /// With --scene: the measured series, a CSV file with a header holding `time` (s)
+    /// and the --column (the `series.csv` of `deform run` is one).
+    #[arg(long, value_name = "SERIES.csv", requires = "scene")]
+    pub target: Option<PathBuf>,
+    /// With --scene: the column to match, a column of the scene's `series.csv` (e.g.
+    /// `plate_fy`, a tool's force) and of the target.
+    #[arg(long, value_name = "NAME", requires = "scene")]
+    pub column: Option<String>,
+    /// With --scene: the most simulations to run (default 200).
+    #[arg(long, value_name = "N", requires = "scene")]
+    pub max_runs: Option<usize>,
+    /// With --scene: a Nelder–Mead start ends when the residuals at its simplex's
+    /// vertices spread less than this fraction of the target's RMS (absolute) or than
+    /// this (relative); default 1e-4.
+    #[arg(long, value_name = "X", requires = "scene")]
+    pub tolerance: Option<f64>,
+    /// With --scene: worker threads (default: all cores); the result is the same for
+    /// any count.
+    #[arg(long, value_name = "N", requires = "scene")]
+    pub threads: Option<usize>,
+    /// With --scene: no progress lines on stderr.
+    #[arg(long, requires = "scene")]
+    pub quiet: bool,
     /// A data file with the header `mode,stretch,nominal_stress` (repeatable).
     #[arg(long = "data", value_name = "FILE.csv")]
     pub data: Vec<PathBuf>,
-    /// A parameter to fit, its start value and optional bounds (repeatable).
+    /// A parameter to fit, its start value and optional bounds (repeatable); with
+    /// --scene `<material>.<key>=START:MIN:MAX` (the material's name or 1-based position
+    /// in the scene, a key of its table; both bounds required).
     #[arg(
         long = "param",
         value_name = "NAME=START[:MIN:MAX]",
@@ -78,6 +115,9 @@ fn parse_weight(arg: &str) -> Result<(TestMode, f64), CliError> {
 
 /// Runs the fit, prints the table, writes the files.
 pub fn run(args: FitArgs) -> Result<(), CliError> {
+    if let Some(scene) = args.scene.clone() {
+        return super::fit_scene::run(&args, &scene);
+    }
     let model = args.model.as_deref().ok_or_else(|| {
         CliError::input(
             "`deform fit` needs --model M (or --scene S.toml for a fit through the simulator)",
