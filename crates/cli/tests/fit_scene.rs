@@ -35,7 +35,10 @@ fn plate_force(dir: &Path, scene: &str, out: &str) -> (Vec<f64>, Vec<f64>) {
     let (head, rows) = read_series(&dir.join(out).join("series.csv"));
     let t = head.iter().position(|c| c == "time").unwrap();
     let f = head.iter().position(|c| c == "plate_fy").unwrap();
-    (rows.iter().map(|r| r[t]).collect(), rows.iter().map(|r| r[f]).collect())
+    (
+        rows.iter().map(|r| r[t]).collect(),
+        rows.iter().map(|r| r[f]).collect(),
+    )
 }
 
 fn mean_between(t: &[f64], f: &[f64], a: f64, b: f64) -> f64 {
@@ -72,10 +75,16 @@ fn the_squeeze_trace_determines_both_parameters() {
     eprintln!("early {e0:.4} N, plateau {l0:.4} N; +10 % E: {:.4} N, {:.4} N; +10 % σ_y: {:.4} N, {:.4} N",
         early(&fe), late(&fe), early(&fs), late(&fs));
     assert!(e0 < 0.0 && l0 < 0.0, "the plate presses: {e0} {l0}");
-    assert!(l0.abs() > 2.0 * e0.abs(), "loading, then a plateau: {e0} {l0}");
+    assert!(
+        l0.abs() > 2.0 * e0.abs(),
+        "loading, then a plateau: {e0} {l0}"
+    );
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();
     assert!(rel(early(&fe), e0) > 0.05, "E moves the elastic loading");
-    assert!(rel(early(&fs), e0) < 0.01, "σ_y does not move the elastic loading");
+    assert!(
+        rel(early(&fs), e0) < 0.01,
+        "σ_y does not move the elastic loading"
+    );
     assert!(rel(late(&fs), l0) > 0.05, "σ_y moves the plateau");
 }
 
@@ -91,15 +100,34 @@ fn fitting_through_the_simulator_recovers_e_and_yield_stress() {
     let out = run_in(
         &dir,
         &[
-            "fit", "--scene", &truth, "--target", "truth/series.csv", "--column", "plate_fy",
-            "--param", &pe, "--param", &ps, "--out", "fit",
+            "fit",
+            "--scene",
+            &truth,
+            "--target",
+            "truth/series.csv",
+            "--column",
+            "plate_fy",
+            "--param",
+            &pe,
+            "--param",
+            &ps,
+            "--out",
+            "fit",
         ],
     );
     assert!(out.status.success(), "{}", stderr(&out));
     let progress = stderr(&out);
     assert!(progress.contains("run    1:"), "progress shown: {progress}");
     let j = read_json(&dir.join("fit/fit.json"));
-    for key in ["params", "residual", "runs", "wall_time_s", "target", "column", "start_residual"] {
+    for key in [
+        "params",
+        "residual",
+        "runs",
+        "wall_time_s",
+        "target",
+        "column",
+        "start_residual",
+    ] {
         assert!(j.get(key).is_some(), "fit.json has no `{key}`: {j}");
     }
     assert_eq!(j["column"], "plate_fy");
@@ -116,7 +144,7 @@ fn fitting_through_the_simulator_recovers_e_and_yield_stress() {
     );
     assert!(err_e.abs() < 2.0, "E = {e}: {err_e} %");
     assert!(err_s.abs() < 2.0, "σ_y = {s}: {err_s} %");
-    assert!(runs >= 3 && runs <= 200, "{runs} runs");
+    assert!((3..=200).contains(&runs), "{runs} runs");
     assert!(j["residual"].as_f64().unwrap() < 0.1 * j["start_residual"].as_f64().unwrap());
 }
 
@@ -129,10 +157,24 @@ fn the_result_does_not_depend_on_the_thread_count() {
         let o = run_in(
             &dir,
             &[
-                "fit", "--scene", &truth, "--target", "truth/series.csv", "--column",
-                "plate_fy", "--param", "dough.youngs_modulus=2.6e5:1e5:3e5", "--param",
-                "dough.yield_stress=3.5e3:1e3:1e4", "--max-runs", "10", "--threads", threads,
-                "--quiet", "--out", out,
+                "fit",
+                "--scene",
+                &truth,
+                "--target",
+                "truth/series.csv",
+                "--column",
+                "plate_fy",
+                "--param",
+                "dough.youngs_modulus=2.6e5:1e5:3e5",
+                "--param",
+                "dough.yield_stress=3.5e3:1e3:1e4",
+                "--max-runs",
+                "10",
+                "--threads",
+                threads,
+                "--quiet",
+                "--out",
+                out,
             ],
         );
         assert!(o.status.success(), "{}", stderr(&o));
@@ -140,7 +182,13 @@ fn the_result_does_not_depend_on_the_thread_count() {
     };
     let (a, b) = (fit("1", "one"), fit("2", "two"));
     assert_eq!(a["runs"].as_u64(), Some(10));
-    for key in ["params", "residual", "start_residual", "runs", "termination"] {
+    for key in [
+        "params",
+        "residual",
+        "start_residual",
+        "runs",
+        "termination",
+    ] {
         assert_eq!(a[key], b[key], "`{key}` differs between 1 and 2 threads");
     }
 }
@@ -163,7 +211,17 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
     std::fs::write(dir.join("notime.csv"), "t,plate_fy\n0.1,-1\n").unwrap();
     std::fs::write(dir.join("late.csv"), "time,plate_fy\n0.1,-1\n0.5,-2\n").unwrap();
     let base = |target: &'static str, column: &'static str| -> Vec<&'static str> {
-        vec!["fit", "--scene", "squeeze.toml", "--target", target, "--column", column, "--out", "o"]
+        vec![
+            "fit",
+            "--scene",
+            "squeeze.toml",
+            "--target",
+            target,
+            "--column",
+            column,
+            "--out",
+            "o",
+        ]
     };
     let _ = s;
     let with = |mut a: Vec<&'static str>, params: &[&'static str]| {
@@ -175,8 +233,15 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
     let good = "dough.yield_stress=4e3:1e3:1e4";
     fails_with(
         &dir,
-        &with(base("target.csv", "plate_fy"), &["crust.yield_stress=4e3:1e3:1e4"]),
-        &["`crust.yield_stress=4e3:1e3:1e4`", "no material `crust`", "dough"],
+        &with(
+            base("target.csv", "plate_fy"),
+            &["crust.yield_stress=4e3:1e3:1e4"],
+        ),
+        &[
+            "`crust.yield_stress=4e3:1e3:1e4`",
+            "no material `crust`",
+            "dough",
+        ],
     );
     fails_with(
         &dir,
@@ -185,7 +250,10 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
     );
     fails_with(
         &dir,
-        &with(base("target.csv", "plate_fy"), &["dough.yield_stress=2e4:1e3:1e4"]),
+        &with(
+            base("target.csv", "plate_fy"),
+            &["dough.yield_stress=2e4:1e3:1e4"],
+        ),
         &["START 20000 is outside [1000, 10000]"],
     );
     fails_with(
@@ -215,7 +283,10 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
     );
     fails_with(
         &dir,
-        &with(base("target.csv", "plate_fy"), &["9.yield_stress=4e3:1e3:1e4"]),
+        &with(
+            base("target.csv", "plate_fy"),
+            &["9.yield_stress=4e3:1e3:1e4"],
+        ),
         &["no material `9`"],
     );
     fails_with(
@@ -225,14 +296,37 @@ fn bad_inputs_are_clear_errors_with_exit_code_2() {
     );
     fails_with(
         &dir,
-        &["fit", "--scene", "squeeze.toml", "--column", "plate_fy", "--param", good, "--out", "o"],
+        &[
+            "fit",
+            "--scene",
+            "squeeze.toml",
+            "--column",
+            "plate_fy",
+            "--param",
+            good,
+            "--out",
+            "o",
+        ],
         &["needs --target"],
     );
     // The two modes do not mix (clap's usage error, exit code 2).
     let o = run_in(
         &dir,
-        &["fit", "--scene", "squeeze.toml", "--model", "yeoh", "--target", "target.csv",
-          "--column", "plate_fy", "--param", good, "--out", "o"],
+        &[
+            "fit",
+            "--scene",
+            "squeeze.toml",
+            "--model",
+            "yeoh",
+            "--target",
+            "target.csv",
+            "--column",
+            "plate_fy",
+            "--param",
+            good,
+            "--out",
+            "o",
+        ],
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));

@@ -135,7 +135,10 @@ pub fn read_target(path: &Path, column: &str) -> Result<Target, FitError> {
         column: col,
         why,
     };
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let (_, head) = lines
         .next()
         .ok_or_else(|| data(1, None, "empty file (expected a header line)".into()))?;
@@ -173,7 +176,13 @@ pub fn read_target(path: &Path, column: &str) -> Result<Target, FitError> {
             s.parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
-                .ok_or_else(|| data(n, Some(c + 1), format!("{what} `{s}` is not a finite number")))
+                .ok_or_else(|| {
+                    data(
+                        n,
+                        Some(c + 1),
+                        format!("{what} `{s}` is not a finite number"),
+                    )
+                })
         };
         let time = cell(tcol, "time")?;
         let value = cell(vcol, column)?;
@@ -358,13 +367,23 @@ where
     fn physical(&self, u: &[f64]) -> Option<Vec<f64>> {
         u.iter()
             .zip(self.params)
-            .map(|(&u, p)| (0.0..=1.0).contains(&u).then(|| p.min + u * (p.max - p.min)))
+            .map(|(&u, p)| {
+                (0.0..=1.0)
+                    .contains(&u)
+                    .then_some(p.min + u * (p.max - p.min))
+            })
             .collect()
     }
 
     /// Records the results of runs in the order given (the order of the points, not of
     /// their completion).
-    fn record(&self, st: &mut MemoState<'_>, u: &[f64], x: Vec<f64>, r: Result<f64, String>) -> f64 {
+    fn record(
+        &self,
+        st: &mut MemoState<'_>,
+        u: &[f64],
+        x: Vec<f64>,
+        r: Result<f64, String>,
+    ) -> f64 {
         st.runs += 1;
         let cost = match &r {
             Ok(c) if c.is_finite() => *c,
@@ -565,9 +584,9 @@ where
         step *= 0.25;
     }
     let st = memo.state.into_inner().unwrap_or_else(|e| e.into_inner());
-    let (values, residual) = st.best.ok_or_else(|| {
-        FitError::Solver("no run finished within the budget".into())
-    })?;
+    let (values, residual) = st
+        .best
+        .ok_or_else(|| FitError::Solver("no run finished within the budget".into()))?;
     if !residual.is_finite() {
         return Err(FitError::Solver(format!(
             "no run succeeded: {}",
@@ -595,7 +614,10 @@ mod tests {
     #[test]
     fn parses_material_key_and_bounds() {
         let q = p("dough.youngs_modulus=2.6e5:1e5:4e5");
-        assert_eq!((q.material.as_str(), q.key.as_str()), ("dough", "youngs_modulus"));
+        assert_eq!(
+            (q.material.as_str(), q.key.as_str()),
+            ("dough", "youngs_modulus")
+        );
         assert_eq!((q.start, q.min, q.max), (2.6e5, 1e5, 4e5));
         assert_eq!(q.name(), "dough.youngs_modulus");
         for bad in [
@@ -628,9 +650,8 @@ mod tests {
     #[test]
     fn recovers_a_slope_and_a_plateau_and_is_deterministic() {
         let times: Vec<f64> = (1..=60).map(|k| k as f64 * 0.005).collect();
-        let trace = |a: f64, b: f64| -> Vec<f64> {
-            times.iter().map(|&t| (a * t).min(b)).collect()
-        };
+        let trace =
+            |a: f64, b: f64| -> Vec<f64> { times.iter().map(|&t| (a * t).min(b)).collect() };
         let target = Target {
             file: "t.csv".into(),
             column: "f".into(),
@@ -639,7 +660,14 @@ mod tests {
             at: vec![],
         };
         let params = [p("x.a=130:50:200"), p("x.b=7:1:20")];
-        let eval = |x: &[f64]| residual(&target, &times, &trace(x[0], x[1]), SeriesResidual::Absolute);
+        let eval = |x: &[f64]| {
+            residual(
+                &target,
+                &times,
+                &trace(x[0], x[1]),
+                SeriesResidual::Absolute,
+            )
+        };
         let mut seen = Vec::new();
         let mut progress = |e: &Evaluation| seen.push(e.values.clone());
         let opts = SearchOptions {
@@ -652,7 +680,10 @@ mod tests {
         assert!((r.values[1] / 10.0 - 1.0).abs() < 1e-3, "{r:?}");
         assert_eq!(seen.len(), r.runs);
         assert!(r.residual < r.start_residual);
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         let mut seen1 = Vec::new();
         let mut progress1 = |e: &Evaluation| seen1.push(e.values.clone());
         let r1 = pool.install(|| nelder_mead(&params, &eval, &opts, &mut progress1).unwrap());
@@ -681,15 +712,24 @@ mod tests {
         let f = dir.join("s.csv");
         std::fs::write(&f, "step,time,plate_fy\n1,0.1,2\n2,0.2,4\n").unwrap();
         let t = read_target(&f, "plate_fy").unwrap();
-        assert_eq!((t.time.clone(), t.value.clone()), (vec![0.1, 0.2], vec![2.0, 4.0]));
+        assert_eq!(
+            (t.time.clone(), t.value.clone()),
+            (vec![0.1, 0.2], vec![2.0, 4.0])
+        );
         let e = read_target(&f, "plate_fz").unwrap_err().to_string();
-        assert!(e.contains("s.csv:1") && e.contains("no column `plate_fz`"), "{e}");
+        assert!(
+            e.contains("s.csv:1") && e.contains("no column `plate_fz`"),
+            "{e}"
+        );
         std::fs::write(&f, "step,t,plate_fy\n1,0.1,2\n").unwrap();
         let e = read_target(&f, "plate_fy").unwrap_err().to_string();
         assert!(e.contains("no `time` column"), "{e}");
         std::fs::write(&f, "time,f\n0.1,2\n0.1,3\n").unwrap();
         let e = read_target(&f, "f").unwrap_err().to_string();
-        assert!(e.contains("s.csv:3:1") && e.contains("does not increase"), "{e}");
+        assert!(
+            e.contains("s.csv:3:1") && e.contains("does not increase"),
+            "{e}"
+        );
         std::fs::write(&f, "time,f\n0.1,x\n").unwrap();
         let e = read_target(&f, "f").unwrap_err().to_string();
         assert!(e.contains("s.csv:2:2"), "{e}");

@@ -22,8 +22,8 @@ use deform_core::output::{SeriesRow, SERIES_COLUMNS};
 use deform_core::scene::{Device, Scene, SolverKind, TimeStep};
 use deform_core::solver::{ProbeReading, Wrench};
 use deform_fit::simulator::{
-    nelder_mead, parse_scene_param, read_target, residual, Evaluation, SceneParam,
-    SearchOptions, SeriesResidual,
+    nelder_mead, parse_scene_param, read_target, residual, Evaluation, SceneParam, SearchOptions,
+    SeriesResidual,
 };
 use deform_fit::FitError;
 
@@ -68,12 +68,12 @@ fn resolve(
             Ok(k) if (1..=names.len()).contains(&k) => k - 1,
             _ => {
                 return Err(CliError::input(format!(
-                    "`{}`: the scene has no material `{}` (its materials: {}; or 1 to {} by position)",
-                    p.arg,
-                    p.material,
-                    names.join(", "),
-                    names.len()
-                )))
+                "`{}`: the scene has no material `{}` (its materials: {}; or 1 to {} by position)",
+                p.arg,
+                p.material,
+                names.join(", "),
+                names.len()
+            )))
             }
         },
     };
@@ -178,7 +178,13 @@ fn simulate(
     let mut wrenches: Vec<Wrench> = Vec::new();
     let mut probes: Vec<ProbeReading> = Vec::new();
     let mut row = SeriesRow::default();
-    driver::fill_row(solver.as_ref(), torques, &mut wrenches, &mut probes, &mut row);
+    driver::fill_row(
+        solver.as_ref(),
+        torques,
+        &mut wrenches,
+        &mut probes,
+        &mut row,
+    );
     let mut time = vec![solver.time()];
     let mut value = vec![row_value(&row, col)];
     let fixed_steps = match sim.dt {
@@ -205,7 +211,13 @@ fn simulate(
             .map_err(|e| format!("step {} at t = {t:.6} s failed: {e}", steps + 1))?;
         steps += 1;
         if steps % series_every == 0 {
-            driver::fill_row(solver.as_ref(), torques, &mut wrenches, &mut probes, &mut row);
+            driver::fill_row(
+                solver.as_ref(),
+                torques,
+                &mut wrenches,
+                &mut probes,
+                &mut row,
+            );
             row.step = steps;
             row.dt = dt;
             time.push(row.time);
@@ -414,7 +426,11 @@ pub fn run(args: &FitArgs, scene_path: &Path) -> Result<(), CliError> {
         target: target_path.display().to_string(),
         column: column.to_string(),
         residual_kind: kind.name(),
-        params: names.iter().cloned().zip(result.values.iter().copied()).collect(),
+        params: names
+            .iter()
+            .cloned()
+            .zip(result.values.iter().copied())
+            .collect(),
         start: names.iter().cloned().zip(start.iter().copied()).collect(),
         bounds: names
             .iter()
