@@ -340,7 +340,7 @@ pub struct SearchResult {
 
 /// The cost function argmin sees: the parameters scaled to [0, 1] by their bounds.
 /// Points outside the box are not simulated (cost +∞). Every run goes through
-/// [`Memo::eval`], which counts it, keeps the best and reports it.
+/// `Memo::record`, which counts it, keeps the best and reports it.
 struct Memo<'a, E> {
     params: &'a [SceneParam],
     eval: &'a E,
@@ -351,7 +351,8 @@ struct Memo<'a, E> {
 struct MemoState<'a> {
     cache: HashMap<Vec<u64>, f64>,
     runs: usize,
-    best: Option<(Vec<f64>, f64)>,
+    /// The best point: scaled coordinates, values, residual.
+    best: Option<(Vec<f64>, Vec<f64>, f64)>,
     first_failure: Option<String>,
     progress: &'a mut (dyn FnMut(&Evaluation) + Send),
 }
@@ -393,10 +394,10 @@ where
             st.first_failure.get_or_insert_with(|| e.clone());
         }
         st.cache.insert(key(u), cost);
-        if st.best.as_ref().is_none_or(|b| cost < b.1) {
-            st.best = Some((x.clone(), cost));
+        if st.best.as_ref().is_none_or(|b| cost < b.2) {
+            st.best = Some((u.to_vec(), x.clone(), cost));
         }
-        let best = st.best.as_ref().map_or(f64::INFINITY, |b| b.1);
+        let best = st.best.as_ref().map_or(f64::INFINITY, |b| b.2);
         let ev = Evaluation {
             run: st.runs,
             values: x,
@@ -541,7 +542,7 @@ where
             if start_residual.is_none() {
                 start_residual = st.cache.get(&key(&vertices[0])).copied();
             }
-            st.best.as_ref().map_or(f64::INFINITY, |b| b.1)
+            st.best.as_ref().map_or(f64::INFINITY, |b| b.2)
         };
         if vertices.iter().any(|v| {
             let st = memo.state.lock().unwrap_or_else(|e| e.into_inner());
@@ -577,14 +578,16 @@ where
             Err(e) => return Err(FitError::Solver(e.to_string())),
         }
         let st = memo.state.lock().unwrap_or_else(|e| e.into_inner());
-        let Some((best, _)) = st.best.clone() else {
+        // The next start is at the best point as Nelder–Mead saw it (its scaled
+        // coordinates: no run is repeated for a rounding of the values).
+        let Some((best, _, _)) = st.best.clone() else {
             break;
         };
-        u0 = scaled(&best);
+        u0 = best;
         step *= 0.25;
     }
     let st = memo.state.into_inner().unwrap_or_else(|e| e.into_inner());
-    let (values, residual) = st
+    let (_, values, residual) = st
         .best
         .ok_or_else(|| FitError::Solver("no run finished within the budget".into()))?;
     if !residual.is_finite() {
@@ -679,6 +682,15 @@ mod tests {
         assert!((r.values[0] / 100.0 - 1.0).abs() < 1e-3, "{r:?}");
         assert!((r.values[1] / 10.0 - 1.0).abs() < 1e-3, "{r:?}");
         assert_eq!(seen.len(), r.runs);
+        // No point is simulated twice (the restarts begin at the best point's own
+        // coordinates).
+        let mut bits: Vec<Vec<u64>> = seen
+            .iter()
+            .map(|v| v.iter().map(|x| x.to_bits()).collect())
+            .collect();
+        bits.sort();
+        bits.dedup();
+        assert_eq!(bits.len(), seen.len(), "a point was run twice");
         assert!(r.residual < r.start_residual);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
