@@ -93,6 +93,33 @@ fn fitting_through_the_simulator_recovers_e_and_yield_stress() {
     let dir = scratch("fit-scene-recover");
     let truth = squeeze(&dir, "squeeze.toml", E, SIGMA_Y);
     plate_force(&dir, &truth, "truth");
+    // The in-process run reproduces `deform run`'s series: at the true values (exact
+    // midpoints of the bounds) the residual is exactly 0.
+    let out = run_in(
+        &dir,
+        &[
+            "fit",
+            "--scene",
+            &truth,
+            "--target",
+            "truth/series.csv",
+            "--column",
+            "plate_fy",
+            "--param",
+            "dough.youngs_modulus=2e5:1e5:3e5",
+            "--param",
+            "dough.yield_stress=5e3:2.5e3:7.5e3",
+            "--max-runs",
+            "1",
+            "--quiet",
+            "--out",
+            "exact",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let j = read_json(&dir.join("exact/fit.json"));
+    assert_eq!(j["runs"].as_u64(), Some(1));
+    assert_eq!(j["start_residual"].as_f64(), Some(0.0), "{j}");
     // Both 30 % off, in opposite directions.
     let (e_start, s_start) = (1.3 * E, 0.7 * SIGMA_Y);
     let pe = format!("dough.youngs_modulus={e_start}:1e5:3e5");
