@@ -17,10 +17,11 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use deform_core::output::{RunOutput, SeriesRow, StopReason, Summary};
+use deform_core::output::{PaceSummary, RunOutput, SeriesRow, StopReason, Summary};
 use deform_core::scene::{Scene, TimeStep};
 use deform_core::solver::{FrameData, ProbeReading, Solver, StepError, Wrench};
 use deform_core::stability::{FractureWatch, Split};
+use deform_sim::pacing::{Pace, Pacer, WallClock};
 
 use crate::progress::Progress;
 
@@ -68,6 +69,8 @@ pub struct RunInfo {
     /// The numerical-fracture watch: the materials whose law cannot fracture (index in
     /// the scene's list, label for messages) and the link radius, m (`None`: no watch).
     pub fracture_watch: Option<(Vec<(u32, String)>, f64)>,
+    /// `--pace`: keep simulated time in step with the wall clock (`deform_sim::pacing`).
+    pub pace: bool,
 }
 
 /// What the numerical-fracture watch of a scene looks at: every material without
@@ -268,6 +271,12 @@ pub fn run(
         .as_ref()
         .map(|(m, r)| FractureWatch::new(&frame, m, *r));
     let mut fracture: Option<String> = None;
+    // `--pace`: each step waits for its simulated time; late by more than 1 ms is
+    // behind, said once on the terminal.
+    let mut pacer = info
+        .pace
+        .then(|| Pacer::new(WallClock::default(), solver.time(), 1e-3));
+    let mut said_behind = false;
     // The next frame is due at the first multiple of frame_every after the start time
     // (1 from t = 0; a resumed run writes its frames at the times the uninterrupted
     // run wrote them).
@@ -316,6 +325,16 @@ pub fn run(
         good_time = solver.time();
         steps += 1;
         let t = solver.time();
+        if let Some(p) = &mut pacer {
+            if let Pace::Behind { lag } = p.pace(t) {
+                if !said_behind {
+                    said_behind = true;
+                    progress.println(&format!(
+                        "behind real time: the state at t = {t:.6} s came {lag:.4} s after its time (--pace); summary.json `pace` has the largest lag"
+                    ));
+                }
+            }
+        }
         if let (Some(due), Some(every)) = (next_checkpoint, info.checkpoint_every) {
             if t >= due * (1.0 - 1e-12) {
                 let path = info.checkpoint_dir.join(checkpoint_name(step0 + steps, t));
@@ -439,6 +458,15 @@ pub fn run(
         frames: out.frames(),
         pieces: watch.as_ref().and_then(FractureWatch::pieces),
         first_split_time: watch.as_ref().and_then(FractureWatch::first_split_time),
+        pace: pacer.map(|p| {
+            let r = p.report();
+            PaceSummary {
+                behind_steps: r.behind_steps,
+                max_lag_s: r.max_lag,
+                first_behind_time: r.first_behind_time,
+                slept_s: r.slept,
+            }
+        }),
         stop_reason: stop,
         message: error.as_ref().map_or(
             match stop {

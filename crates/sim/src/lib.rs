@@ -31,6 +31,7 @@
 //! ```
 
 pub mod build;
+pub mod pacing;
 pub mod realtime;
 
 use std::path::Path;

@@ -1,8 +1,10 @@
-//! A run loop with periodic checkpoints and a real-time report: the library form of
-//! `deform run --checkpoint-every SECONDS`, `--resume FILE` and `realtime = true`.
+//! A run loop with periodic checkpoints, optional pacing to the wall clock and a
+//! real-time report: the library form of `deform run --checkpoint-every SECONDS`,
+//! `--resume FILE`, `--pace` and `realtime = true`.
 
 use std::path::{Path, PathBuf};
 
+use crate::pacing::{PaceReport, Pacer, WallClock};
 use crate::{SimError, Simulation};
 
 /// Options of [`run`].
@@ -16,6 +18,9 @@ pub struct RunOptions {
     pub checkpoint_dir: PathBuf,
     /// Restore this checkpoint before stepping.
     pub resume: Option<PathBuf>,
+    /// Keep simulated time in step with the wall clock ([`crate::pacing`]): each step
+    /// is delivered to `on_step` no earlier than its simulated time after the start.
+    pub pace: bool,
 }
 
 /// What [`run`] did.
@@ -31,6 +36,8 @@ pub struct RunReport {
     pub realtime_factor: f64,
     /// Smallest and largest dt used, s.
     pub dt_range: (f64, f64),
+    /// What the pacing did (`RunOptions::pace`; `None` without it).
+    pub pace: Option<PaceReport>,
 }
 
 /// Path of the checkpoint written after `step` steps.
@@ -67,12 +74,19 @@ pub fn run(
     let mut next_ck = opts
         .checkpoint_every
         .map(|e| ((sim.time() / e).floor() + 1.0) * e);
+    // Late by more than a millisecond counts as behind.
+    let mut pacer = opts
+        .pace
+        .then(|| Pacer::new(WallClock::default(), sim.time(), 1e-3));
     while sim.time() < opts.end_time {
         let dt = sim.next_dt().min(opts.end_time - sim.time()).max(1e-300);
         let info = sim.step_dt(dt)?;
         report.steps += 1;
         report.dt_range.0 = report.dt_range.0.min(info.dt);
         report.dt_range.1 = report.dt_range.1.max(info.dt);
+        if let Some(p) = &mut pacer {
+            p.pace(sim.time());
+        }
         on_step(sim)?;
         if let (Some(t), Some(every)) = (next_ck, opts.checkpoint_every) {
             if sim.time() >= t {
@@ -85,5 +99,6 @@ pub fn run(
     }
     report.time = sim.time();
     report.realtime_factor = sim.realtime_factor().unwrap_or(0.0);
+    report.pace = pacer.map(|p| p.report());
     Ok(report)
 }

@@ -46,6 +46,12 @@ pub struct RunArgs {
     /// into a directory holding frames, series.csv or summary.json refuses to start).
     #[arg(long)]
     pub force: bool,
+    /// Keep simulated time in step with the wall clock, for a robot in the loop: each
+    /// step waits until its simulated time has passed since the start, so the run never
+    /// runs ahead; a run that falls behind says so once and records its largest lag in
+    /// summary.json `pace`.
+    #[arg(long)]
+    pub pace: bool,
     /// Where to run, overriding the scene's `[simulation] device`: `cpu`, or `gpu` (the
     /// MPM solver in f32 on a Vulkan/Metal/DX12 adapter, `docs/gpu.md`).
     #[arg(long, value_enum, value_name = "DEVICE")]
@@ -194,6 +200,7 @@ pub fn run_scene(args: RunArgs, interrupted: &AtomicBool) -> Result<Summary, Cli
         threads,
         checkpoint_every: args.checkpoint_every,
         checkpoint_dir: dir.clone(),
+        pace: args.pace,
         fracture_watch: driver::fracture_watch(
             &scene,
             &scene

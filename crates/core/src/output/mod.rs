@@ -22,7 +22,7 @@ use thiserror::Error;
 pub use atomic::{exit_between_writes, write_atomic};
 pub use pvd::PvdIndex;
 pub use series::{SeriesRow, SeriesWriter, SERIES_COLUMNS};
-pub use summary::{StopReason, Summary};
+pub use summary::{PaceSummary, StopReason, Summary};
 pub use tools::{tools_vtu_bytes, ToolFrame, ToolSurfaces};
 pub use vtu::{vtu_bytes, write_vtu};
 

@@ -29,6 +29,19 @@ pub enum StopReason {
     NumericalFracture,
 }
 
+/// What real-time pacing did over a run (`summary.json` `pace`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PaceSummary {
+    /// Steps delivered later than 1 ms after their simulated time.
+    pub behind_steps: u64,
+    /// The largest lag behind the wall clock, s.
+    pub max_lag_s: f64,
+    /// Simulated time of the first late step, s (`null`: it kept real time).
+    pub first_behind_time: Option<f64>,
+    /// Wall time spent waiting for the clock, s.
+    pub slept_s: f64,
+}
+
 /// The contents of `summary.json`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Summary {
@@ -69,6 +82,8 @@ pub struct Summary {
     /// Time of the first frame at which one of them was in more pieces than at t = 0, s
     /// (`null` if never).
     pub first_split_time: Option<f64>,
+    /// Real-time pacing (`deform run --pace`; `null` without it).
+    pub pace: Option<PaceSummary>,
     /// Why the run stopped.
     pub stop_reason: StopReason,
     /// The error message when the run did not complete, else empty.
