@@ -10,6 +10,8 @@
 //!   composed with any elastic law by the parameter `plasticity`;
 //! * [`curves`]: homogeneous stress–stretch curves (uniaxial, equibiaxial, planar,
 //!   principal), the engine of `deform curves`;
+//! * [`viscoelastic`]: `viscoelastic`, Maxwell branches on a Neo-Hookean base
+//!   (Reese & Govindjee 1998), a law with a per-particle history;
 //! * [`sensitivity`]: ∂(∂ψ/∂σ)/∂θ of the rubber laws, for `deform fit`'s Jacobian;
 //! * [`registry`], which registers every model under the name users type, and
 //!   [`samples`], one parameter set per model (and per plastic combination) that the
@@ -22,6 +24,7 @@ pub mod curves;
 pub mod elastic;
 pub mod plastic;
 pub mod sensitivity;
+pub mod viscoelastic;
 
 use std::sync::Arc;
 
@@ -35,6 +38,12 @@ pub fn registry() -> MaterialRegistry {
         r.register(Arc::new(FnFactory::new(info, f64, f32)))
             .expect("built-in names are unique");
     }
+    r.register(Arc::new(FnFactory::new(
+        viscoelastic::info(),
+        viscoelastic::create::<f64>,
+        viscoelastic::create::<f32>,
+    )))
+    .expect("built-in names are unique");
     register_plugin_crates(&mut r);
     r
 }
@@ -199,6 +208,33 @@ pub fn samples() -> Vec<Sample> {
             });
         }
     }
+    // The viscoelastic law: its point-wise methods are the instantaneous response,
+    // whose small-strain limit is (μ₀, λ₀); with and without plasticity on the
+    // equilibrium branch (done in its history update, so no plastic expectation here).
+    let ve = lame_params(Params::new())
+        .with("g1", 0.4)
+        .with("tau1", 0.1)
+        .with("g2", 0.2)
+        .with("tau2", 2.0);
+    out.push(Sample {
+        model: viscoelastic::NAME,
+        label: viscoelastic::NAME.into(),
+        params: ve.clone(),
+        lame: (mu, lambda),
+        objective: true,
+        plastic: None,
+    });
+    out.push(Sample {
+        model: viscoelastic::NAME,
+        label: format!("{}(von-mises equilibrium)", viscoelastic::NAME),
+        params: ve
+            .with("plasticity", "von-mises")
+            .with("yield_stress", 5.0)
+            .with("hardening", 10.0),
+        lame: (mu, lambda),
+        objective: true,
+        plastic: None,
+    });
     // The same Neo-Hookean from (E, ν): E = 2μ(1 + ν), ν = λ / (2(λ + μ)).
     let nu = lambda / (2.0 * (lambda + mu));
     out.push(Sample {
