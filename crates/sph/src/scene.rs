@@ -331,21 +331,32 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
     let materials = scene
         .resolve_materials::<f64>(registry)
         .map_err(|e| SphError::Scene(e.to_string()))?;
-    // A law with a history (an Abaqus UMAT with state variables) needs per-particle
-    // rows this solver does not carry: refused at the material's model key.
+    // A law with a history (an Abaqus UMAT with state variables, the viscoelastic law)
+    // needs per-particle rows this solver does not carry: refused at the material's
+    // model key.
     for (i, (m, law)) in scene.materials.iter().zip(&materials).enumerate() {
         if law.history().is_some() && scene.bodies.iter().any(|b| b.material == i) {
+            let why = "a law with a history (per-particle state variables: an Abaqus UMAT \
+                       with nstatv > 0, the `viscoelastic` law's Maxwell branches) runs only \
+                       in the MPM solver; SPH carries no per-particle state rows (use solver \
+                       = \"mpm\"; for a UMAT, nstatv = 0 for a stateless routine)"
+                .to_string();
+            let error = match m.source {
+                deform_core::scene::MaterialSource::Plugin { .. } => {
+                    deform_core::material::MaterialError::Plugin {
+                        plugin: m.model_name(),
+                        why,
+                    }
+                }
+                _ => deform_core::material::MaterialError::Conflict {
+                    model: m.model_name(),
+                    why: format!("solver = \"sph\": {why}"),
+                },
+            };
             let e = deform_core::scene::SceneError::Material {
                 location: m.model_location().clone(),
                 material: m.name.clone(),
-                error: Box::new(deform_core::material::MaterialError::Plugin {
-                    plugin: m.model_name(),
-                    why: "a law with a history (an Abaqus UMAT with nstatv > 0: per-particle \
-                          state variables) runs only in the MPM solver; SPH carries no \
-                          per-particle state rows (use solver = \"mpm\", or nstatv = 0 for a \
-                          stateless routine)"
-                        .into(),
-                }),
+                error: Box::new(error),
             };
             return Err(SphError::Scene(e.to_string()));
         }

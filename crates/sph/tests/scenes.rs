@@ -163,3 +163,24 @@ fn sph_errors_are_located() {
         assert!(e.contains(words), "{to}: want `{words}` in: {e}");
     }
 }
+
+/// The `viscoelastic` law keeps per-particle rows that SPH does not carry: refused at
+/// the material's `model` key with the reason, not run without its history.
+#[test]
+fn sph_refuses_the_viscoelastic_law_at_its_model_key() {
+    let registry = deform_materials::registry();
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/seed_bar_8.toml");
+    let good = std::fs::read_to_string(p).unwrap();
+    let from = "model = \"neo-hookean\"";
+    assert!(good.contains(from));
+    let text = good.replacen(from, "model = \"viscoelastic\"\ng1 = 0.3\ntau1 = 0.1", 1);
+    let scene = Scene::parse(&text, "bar.toml").unwrap();
+    let e = match deform_sph::scene::build(&scene, &registry) {
+        Ok(_) => panic!("SPH accepted a law with a history"),
+        Err(e) => e.to_string(),
+    };
+    let at = text.find("model = \"viscoelastic\"").unwrap();
+    let line = text[..at].matches('\n').count() + 1;
+    assert!(e.contains(&format!("bar.toml:{line}:")), "{e}");
+    assert!(e.contains("viscoelastic") && e.contains("only in the MPM solver"), "{e}");
+}
