@@ -75,7 +75,10 @@ pub const MAX_BRANCHES: usize = 4;
 
 /// The relative shear moduli gᵢ of the branches.
 pub const G_SPECS: [ParamSpec; MAX_BRANCHES] = [
-    g_spec("g1", "relative shear modulus g₁ of Maxwell branch 1 (μ₁ = g₁ μ₀; Σg < 1)"),
+    g_spec(
+        "g1",
+        "relative shear modulus g₁ of Maxwell branch 1 (μ₁ = g₁ μ₀; Σg < 1)",
+    ),
     g_spec("g2", "relative shear modulus g₂ of Maxwell branch 2"),
     g_spec("g3", "relative shear modulus g₃ of Maxwell branch 3"),
     g_spec("g4", "relative shear modulus g₄ of Maxwell branch 4"),
@@ -83,10 +86,26 @@ pub const G_SPECS: [ParamSpec; MAX_BRANCHES] = [
 
 /// The relaxation times τᵢ of the branches (required where gᵢ > 0).
 pub const TAU_SPECS: [ParamSpec; MAX_BRANCHES] = [
-    ParamSpec::positive("tau1", "s", "relaxation time τ₁ of branch 1 (required when g1 > 0)"),
-    ParamSpec::positive("tau2", "s", "relaxation time τ₂ of branch 2 (required when g2 > 0)"),
-    ParamSpec::positive("tau3", "s", "relaxation time τ₃ of branch 3 (required when g3 > 0)"),
-    ParamSpec::positive("tau4", "s", "relaxation time τ₄ of branch 4 (required when g4 > 0)"),
+    ParamSpec::positive(
+        "tau1",
+        "s",
+        "relaxation time τ₁ of branch 1 (required when g1 > 0)",
+    ),
+    ParamSpec::positive(
+        "tau2",
+        "s",
+        "relaxation time τ₂ of branch 2 (required when g2 > 0)",
+    ),
+    ParamSpec::positive(
+        "tau3",
+        "s",
+        "relaxation time τ₃ of branch 3 (required when g3 > 0)",
+    ),
+    ParamSpec::positive(
+        "tau4",
+        "s",
+        "relaxation time τ₄ of branch 4 (required when g4 > 0)",
+    ),
 ];
 
 const fn g_spec(name: &'static str, doc: &'static str) -> ParamSpec {
@@ -338,7 +357,10 @@ impl<T: Real> Viscoelastic<T> {
             };
             if let Some((fe, st)) = self.eq.plastic_return(&fe_tr, &st) {
                 let fp_inv = f_inv * fe;
-                for (o, x) in h[OFF_PLASTIC..OFF_PLASTIC + 9].iter_mut().zip(fp_inv.iter()) {
+                for (o, x) in h[OFF_PLASTIC..OFF_PLASTIC + 9]
+                    .iter_mut()
+                    .zip(fp_inv.iter())
+                {
                     *o = T::lit(*x);
                 }
                 h[OFF_PLASTIC + 9] = T::lit(st.plastic_strain);
@@ -425,7 +447,10 @@ impl<T: Real> HistoryLaw<T> for Viscoelastic<T> {
                     st_out = s;
                 }
             }
-            for (o, x) in h[OFF_PLASTIC..OFF_PLASTIC + 9].iter_mut().zip(fp_inv.iter()) {
+            for (o, x) in h[OFF_PLASTIC..OFF_PLASTIC + 9]
+                .iter_mut()
+                .zip(fp_inv.iter())
+            {
                 *o = T::lit(*x);
             }
             h[OFF_PLASTIC + 9] = T::lit(st_out.plastic_strain);

@@ -62,7 +62,10 @@ impl Point {
             .history()
             .unwrap()
             .advance_batch(&[f], &mut self.row, &[0], &inc);
-        assert!(self.row.iter().all(|x| x.is_finite()), "row went non-finite");
+        assert!(
+            self.row.iter().all(|x| x.is_finite()),
+            "row went non-finite"
+        );
         self.f = f;
         self.t += dt;
         self.n += 1;
@@ -115,7 +118,10 @@ fn relaxation_of_a_held_finite_stretch_is_the_prony_series() {
     let eps0 = 0.4; // a stretch of e^0.4 = 1.49
     let (ramp_steps, t_r) = (40, 0.04);
     for k in 1..=ramp_steps {
-        pt.step(isochoric(eps0 * k as f64 / ramp_steps as f64), t_r / ramp_steps as f64);
+        pt.step(
+            isochoric(eps0 * k as f64 / ramp_steps as f64),
+            t_r / ramp_steps as f64,
+        );
     }
     let dt = 0.01;
     let checks = [0.0, 0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
@@ -152,7 +158,10 @@ fn relaxation_of_a_held_finite_stretch_is_the_prony_series() {
     println!("relaxation: worst relative error {worst_total:.2e} (overstress {worst_over:.2e})");
     // The must-show is 1 %; the update is exact for this history, so round-off is all.
     assert!(worst_total < 1e-2 && worst_over < 1e-2);
-    assert!(worst_total < 1e-9, "the update is exact for a ramp-and-hold: {worst_total:e}");
+    assert!(
+        worst_total < 1e-9,
+        "the update is exact for a ramp-and-hold: {worst_total:e}"
+    );
 }
 
 /// A true step: the held deformation is applied in one increment of 1 ns, then held.
@@ -251,12 +260,18 @@ fn creep_under_a_held_stress_is_the_standard_linear_solid() {
                 jac[(0, c)] = (rp[0] - r[0]) / d;
                 jac[(1, c)] = (rp[1] - r[1]) / d;
             }
-            let dx = jac.lu().solve(&nalgebra::Vector2::new(-r[0], -r[1])).unwrap();
+            let dx = jac
+                .lu()
+                .solve(&nalgebra::Vector2::new(-r[0], -r[1]))
+                .unwrap();
             x[0] += dx[0];
             x[1] += dx[1];
         }
         let r = residual(pt, x, dt);
-        assert!(r[0].abs().max(r[1].abs()) < 1e-9 * sigma0, "Newton did not converge");
+        assert!(
+            r[0].abs().max(r[1].abs()) < 1e-9 * sigma0,
+            "Newton did not converge"
+        );
         pt.step(fx(x), dt);
     };
     // The load, applied in 1 ns, then held.
@@ -283,7 +298,10 @@ fn creep_under_a_held_stress_is_the_standard_linear_solid() {
     let e_inf = 9.0 * kappa * mu_inf / (3.0 * kappa + mu_inf);
     assert!(x[0] > 0.9 * sigma0 / e_inf && x[0] > 2.0 * sigma0 / e0);
     println!("creep: worst relative error {worst:.2e}");
-    assert!(worst < 1e-2, "creep strain off the closed form by {worst:e}");
+    assert!(
+        worst < 1e-2,
+        "creep strain off the closed form by {worst:e}"
+    );
 }
 
 /// Loading at a constant log-strain rate ε̇ to the same strain ε₁ at two rates: the
@@ -315,7 +333,10 @@ fn faster_loading_is_stiffer() {
             s[(0, 0)],
             e11 + over
         );
-        assert!(err < 1e-9 && err22 < 1e-9, "constant-rate loading is exact: {err:e}");
+        assert!(
+            err < 1e-9 && err22 < 1e-9,
+            "constant-rate loading is exact: {err:e}"
+        );
         got.push(s[(0, 0)]);
     }
     assert!(
@@ -463,7 +484,10 @@ fn elastic_limits_reduce_to_the_base_law() {
         let inst = frozen.law.first_piola(&f) * f.transpose();
         worst[2] = worst[2].max((frozen.kirchhoff() - inst).norm() / inst.norm());
     }
-    println!("elastic limits: g = 0 {:.2e}, g = 1e-9 {:.2e}, tau = 1e15 s {:.2e}", worst[0], worst[1], worst[2]);
+    println!(
+        "elastic limits: g = 0 {:.2e}, g = 1e-9 {:.2e}, tau = 1e15 s {:.2e}",
+        worst[0], worst[1], worst[2]
+    );
     assert!(worst[0] < 1e-13, "g = 0: {:e}", worst[0]);
     assert!(worst[1] < 1e-8, "g = 1e-9: {:e}", worst[1]);
     assert!(worst[2] < 1e-10, "tau = 1e15 s: {:e}", worst[2]);
@@ -512,7 +536,12 @@ fn plasticity_on_the_equilibrium_branch() {
 #[test]
 fn bad_parameters_are_errors() {
     let r = deform_materials::registry();
-    let err = |p: Params| r.create::<f64>("viscoelastic", p).err().unwrap().to_string();
+    let err = |p: Params| {
+        r.create::<f64>("viscoelastic", p)
+            .err()
+            .unwrap()
+            .to_string()
+    };
     let e = err(params(&[(0.6, 1.0), (0.5, 2.0)]));
     assert!(e.contains("g1 + g2") && e.contains("< 1"), "{e}");
     let e = err(params(&[]).with("g2", 0.3));

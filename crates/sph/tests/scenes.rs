@@ -182,5 +182,8 @@ fn sph_refuses_the_viscoelastic_law_at_its_model_key() {
     let at = text.find("model = \"viscoelastic\"").unwrap();
     let line = text[..at].matches('\n').count() + 1;
     assert!(e.contains(&format!("bar.toml:{line}:")), "{e}");
-    assert!(e.contains("viscoelastic") && e.contains("only in the MPM solver"), "{e}");
+    assert!(
+        e.contains("viscoelastic") && e.contains("only in the MPM solver"),
+        "{e}"
+    );
 }
