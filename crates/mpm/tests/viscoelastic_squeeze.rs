@@ -6,8 +6,6 @@
 //! is the law's rate dependence. A run saved and restored half-way (the history rows go
 //! into the checkpoint) continues bit for bit.
 
-use std::sync::Arc;
-
 use deform_core::material::Params;
 use deform_core::solver::Solver;
 use deform_mpm::{
@@ -170,4 +168,38 @@ fn a_viscoelastic_run_restored_from_a_checkpoint_continues_bit_for_bit() {
     b.collider_wrenches(&mut wb);
     assert_eq!(wa[1].force, wb[1].force);
     assert!(wa[1].force[1].abs() > 0.0);
+}
+
+/// `scenes/dough_squeeze_viscoelastic.toml` builds through the scene path (the
+/// registry's `viscoelastic`, history rows sized by the law) in f64 and f32 and steps;
+/// a bad parameter is an error at its scene line.
+#[test]
+fn the_viscoelastic_dough_scene_builds_and_steps() {
+    use deform_core::scene::Scene;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/dough_squeeze_viscoelastic.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let registry = deform_materials::registry();
+    let scene = Scene::parse(&text, "dough.toml").unwrap();
+    let mut s = deform_mpm::scene::build_typed::<f64>(&scene, &registry).unwrap();
+    // C_n (6) + Fp⁻¹, α, det Fp (11) + two branches (12).
+    assert_eq!(s.particles().history_width(), 29);
+    let mut s32 = deform_mpm::scene::build_typed::<f32>(&scene, &registry).unwrap();
+    for _ in 0..3 {
+        let dt = s.stable_dt();
+        s.step(dt).unwrap();
+        s32.step(dt).unwrap();
+    }
+    assert!(s.particles().history().iter().all(|x| x.is_finite()));
+    assert!(s32.particles().history().iter().all(|x| x.is_finite()));
+    // tau2 missing while g2 > 0: located at the material.
+    let bad = text.replacen("tau2 = 1.0               # s\n", "", 1);
+    assert_ne!(bad, text);
+    let scene = Scene::parse(&bad, "dough.toml").unwrap();
+    let e = match deform_mpm::scene::build_typed::<f64>(&scene, &registry) {
+        Ok(_) => panic!("accepted g2 without tau2"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("dough.toml:") && e.contains("tau2"), "{e}");
+    eprintln!("{e}");
 }
