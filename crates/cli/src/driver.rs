@@ -71,9 +71,10 @@ pub struct RunInfo {
 }
 
 /// What the numerical-fracture watch of a scene looks at: every material without
-/// plasticity or a history (no law of deform has a damage model, so an elastic body can
-/// only split numerically; a plastic body, or one of a UMAT with state variables, may
-/// neck and part), labelled with its bodies, and the
+/// plasticity whose history, if it has one, cannot part it (`HistoryLaw::may_part`: the
+/// viscoelastic law without plasticity cannot; no law of deform has a damage model, so
+/// such a body can only split numerically; a plastic body, or one of a UMAT with state
+/// variables, may neck and part), labelled with its bodies, and the
 /// link radius: one grid cell (MPM `dx`). `None` for SPH: its bodies keep their rest
 /// neighbours whatever the distance, so they cannot split (`docs/sph.md`).
 pub fn fracture_watch(
@@ -86,7 +87,9 @@ pub fn fracture_watch(
         .iter()
         .zip(laws)
         .enumerate()
-        .filter(|(_, (_, law))| !law.has_plasticity() && law.history().is_none())
+        .filter(|(_, (_, law))| {
+            !law.has_plasticity() && law.history().is_none_or(|h| !h.may_part())
+        })
         .filter_map(|(i, (m, _))| {
             let bodies: Vec<String> = scene
                 .bodies

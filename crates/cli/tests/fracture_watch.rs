@@ -167,6 +167,42 @@ fn must_stay_whole_turns_a_split_into_an_error() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A viscoelastic law without plasticity cannot part a body (its Maxwell branches relax
+/// stress), so the planted tear made of it is still caught; with plasticity it may neck
+/// and part, and nothing is watched.
+#[test]
+fn a_viscoelastic_band_is_watched_and_a_plastic_one_is_not() {
+    let dir = scratch("watch-viscoelastic");
+    let visco = replace(
+        &replace(
+            PLANTED,
+            "gravity = [0.0, 0.0, 0.0]",
+            "gravity = [0.0, 0.0, 0.0]\nmust_stay_whole = true",
+        ),
+        "model = \"neo-hookean\"",
+        "model = \"viscoelastic\"\ng1 = 0.2\ntau1 = 0.01",
+    );
+    std::fs::write(dir.join("visco.toml"), &visco).unwrap();
+    let o = run_in(&dir, &["run", "visco.toml", "--out", "visco", "--quiet"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let s = read_summary(&dir.join("visco"));
+    assert_eq!(s["stop_reason"], "numerical_fracture", "{s}");
+    let plastic = replace(
+        &visco,
+        "tau1 = 0.01",
+        "tau1 = 0.01\nplasticity = \"von-mises\"\nyield_stress = 1e3",
+    );
+    std::fs::write(dir.join("plastic.toml"), plastic).unwrap();
+    let o = run_in(
+        &dir,
+        &["run", "plastic.toml", "--out", "plastic", "--quiet"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = read_summary(&dir.join("plastic"));
+    assert!(s["pieces"].is_null(), "{s}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn the_shipped_jelly_stays_whole_and_the_watch_stays_quiet() {
     let dir = scratch("watch-jelly");

@@ -428,6 +428,11 @@ impl<T: Real> HistoryLaw<T> for Viscoelastic<T> {
         self.row_len()
     }
 
+    /// Only with `plasticity`: Maxwell branches relax stress, they do not break bonds.
+    fn may_part(&self) -> bool {
+        self.plastic
+    }
+
     /// The virgin state at F₀: Cv_i = I (a deformation F₀ ≠ I is taken as applied
     /// instantaneously at t = 0), Fp = I followed by the plastic return of F₀.
     fn init(&self, f: &Mat3<T>, _id: u32, h: &mut [T]) {

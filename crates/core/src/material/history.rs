@@ -67,6 +67,14 @@ pub trait HistoryLaw<T: Real>: Send + Sync {
     /// STATEV), for tests and output.
     fn state_variables<'a>(&self, h: &'a [T]) -> &'a [T];
 
+    /// Whether a body of this law may come apart for a physical reason (plastic flow,
+    /// damage, whatever a user's state variables model): the numerical-fracture watch of
+    /// `deform run` looks only at bodies that cannot. Default `true`, since a UMAT's state
+    /// may be damage.
+    fn may_part(&self) -> bool {
+        true
+    }
+
     /// The equivalent plastic strain in a row, if the law knows which scalar it is
     /// (frames write it as `plastic_strain`). Default `None`.
     fn plastic_strain(&self, _h: &[T]) -> Option<T> {
