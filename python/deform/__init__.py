@@ -29,6 +29,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+# NumPy now, not at the first call that returns an array: the extension imports it
+# lazily, which made the first `tool_wrench` of a loop take 0.1-0.4 s (its import and
+# the start of its BLAS threads).
+import numpy  # noqa: F401
+
 from ._deform import (
     DeformError,
     InternalError,

@@ -1,7 +1,7 @@
 //! The Rust side of `python/bench/step_overhead.py`: the pinch loop on `deform-sim`
-//! with no Python — build the scene, 5 warm-up steps, then `STEPS` steps each followed
-//! by a wrench read, timed; prints the wall time per step in ms. The Python script runs
-//! the same loop through `deform.Simulation` and compares.
+//! with no Python — build the scene, 5 warm-up steps, then `STEPS` steps, each step
+//! followed by a wrench read (the warm-up too), timed; prints the wall time per step in
+//! ms. The Python script runs the same loop through `deform.Simulation` and compares.
 //!
 //! ```text
 //! cargo run --release -p deform-python --example step_time -- SCENE STEPS THREADS
@@ -24,11 +24,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         || -> Result<f64, Box<dyn std::error::Error + Send + Sync>> {
             let mut sim = Simulation::load(scene.as_ref())?;
             let left = sim.tool_index("left_finger").ok_or("no left_finger")?;
+            let mut sum = 0.0;
             for _ in 0..5 {
                 sim.step()?;
+                sum += sim.tool_wrench(left).force[0];
             }
             let t0 = Instant::now();
-            let mut sum = 0.0;
             for _ in 0..steps {
                 sim.step()?;
                 sum += sim.tool_wrench(left).force[0];
