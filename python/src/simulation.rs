@@ -1,11 +1,13 @@
 //! `deform.Simulation`: the `deform-sim` stepping API for Python.
 //!
 //! One Python object owns one `deform_sim::Simulation` (MPM, f64), the scene text it
-//! was built from (for pickling) and, with `threads=N`, its own rayon pool. `step`
-//! releases the GIL for each step and checks for Ctrl-C between steps. Tools are
-//! addressed by their scene names.
+//! was built from (for pickling) and its thread count (`threads=N`: a step runs on the
+//! calling thread and N − 1 workers of a rayon pool the calling thread joins; see
+//! [`Pool`]). `step` releases the GIL for each step and checks for Ctrl-C between
+//! steps. Tools are addressed by their scene names.
 
-use std::sync::Arc;
+use std::cell::RefCell;
+use std::sync::{Arc, OnceLock};
 
 use deform_core::collider::Pose;
 use deform_core::scene::Scene;
@@ -23,33 +25,98 @@ use crate::errors::{self, guarded, sim_error, StepError};
 type Pair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// The worker threads a simulation steps on.
+///
+/// With `threads = N`, a step runs on the **calling thread** as worker 0 of a rayon pool
+/// of N threads that belongs to that thread (built the first time, kept for the
+/// thread's life, shared by every simulation with N threads stepped there). The step
+/// thus starts and ends without handing work to another thread and waiting for it: the
+/// same structure as a Rust loop inside `ThreadPool::install`. Handing each step to a
+/// pool of other threads (`install` from outside the pool) cost two thread wake-ups
+/// per step, 0.3 to 2 ms on a loaded 2-core machine (`docs/python.md`, benchmarks).
+/// A thread can be worker 0 of one pool only: a simulation with another N stepped on
+/// the same thread uses a pool of its own, reached by that hand-off.
 #[derive(Clone)]
 struct Pool {
     threads: Option<usize>,
-    pool: Option<Arc<rayon::ThreadPool>>,
+    /// The pool for calls from a thread whose own pool has another size.
+    fallback: Arc<OnceLock<Result<Arc<rayon::ThreadPool>, String>>>,
+}
+
+thread_local! {
+    /// This thread's own pool (it is worker 0 of it); `None` until a simulation with
+    /// `threads = N` runs here.
+    static OWN_POOL: RefCell<Option<Arc<rayon::ThreadPool>>> = const { RefCell::new(None) };
+}
+
+/// The calling thread's own pool if it has `n` threads: built on first use (the
+/// calling thread joins it), unless the thread already is a worker of another pool.
+fn own_pool(n: usize) -> Option<Arc<rayon::ThreadPool>> {
+    OWN_POOL.with(|own| {
+        let mut own = own.borrow_mut();
+        if own.is_none() && rayon::current_thread_index().is_none() {
+            *own = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .use_current_thread()
+                .build()
+                .ok()
+                .map(Arc::new);
+        }
+        own.as_ref()
+            .filter(|p| p.current_num_threads() == n)
+            .cloned()
+    })
+}
+
+/// A process-wide pool, one thread per core, for `threads = None` on a thread that
+/// is worker 0 of its own pool (where rayon's global pool is out of reach).
+fn process_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| rayon::ThreadPoolBuilder::new().build().ok())
+        .as_ref()
 }
 
 impl Pool {
     fn new(threads: Option<usize>) -> PyResult<Self> {
-        let pool = match threads {
-            None => None,
+        let pool = Self {
+            threads,
+            fallback: Arc::new(OnceLock::new()),
+        };
+        match threads {
+            None => {}
             Some(0) => return Err(PyValueError::new_err("threads must be at least 1")),
-            Some(n) => Some(Arc::new(
+            // Start the threads now, so that a failure is an error of the constructor.
+            Some(n) => {
+                if own_pool(n).is_none() {
+                    pool.fallback(n).map_err(StepError::new_err)?;
+                }
+            }
+        }
+        Ok(pool)
+    }
+
+    fn fallback(&self, n: usize) -> Result<Arc<rayon::ThreadPool>, String> {
+        self.fallback
+            .get_or_init(|| {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(n)
                     .build()
-                    .map_err(|e| {
-                        StepError::new_err(format!("cannot start {n} worker threads: {e}"))
-                    })?,
-            )),
-        };
-        Ok(Self { threads, pool })
+                    .map(Arc::new)
+                    .map_err(|e| format!("cannot start {n} worker threads: {e}"))
+            })
+            .clone()
     }
 
-    fn install<T: Send>(&self, f: impl FnOnce() -> T + Send) -> T {
-        match &self.pool {
-            Some(p) => p.install(f),
-            None => f(),
+    /// Runs `f` on this simulation's threads; `Err`: the threads could not start.
+    fn install<T: Send>(&self, f: impl FnOnce() -> T + Send) -> Result<T, String> {
+        match self.threads {
+            Some(n) => match own_pool(n) {
+                Some(p) => Ok(p.install(f)),
+                None => Ok(self.fallback(n)?.install(f)),
+            },
+            None => match rayon::current_thread_index().and_then(|_| process_pool()) {
+                Some(p) => Ok(p.install(f)),
+                None => Ok(f()),
+            },
         }
     }
 }
@@ -80,6 +147,7 @@ impl Simulation {
                 scene.load_plugins(&mut registry)?;
                 Sim::from_scene(&scene, &registry)
             })
+            .map_err(StepError::new_err)?
             .map_err(sim_error)
         })?;
         Ok(Self {
@@ -161,8 +229,9 @@ impl Simulation {
             let pool = &self.pool;
             let result = py.detach(|| errors::catch(|| pool.install(|| sim.step())));
             match result {
-                Ok(Ok(_)) => {}
-                Ok(Err(e)) => {
+                Ok(Ok(Ok(_))) => {}
+                Ok(Err(why)) => return Err(StepError::new_err(why)),
+                Ok(Ok(Err(e))) => {
                     return Err(errors::raise(
                         errors::Kind::Step,
                         format!(
@@ -365,7 +434,8 @@ impl Simulation {
         let bytes = bytes.to_vec();
         let result = py.detach(|| errors::catch(|| pool.install(|| sim.restore_bytes(&bytes))));
         match result {
-            Ok(r) => {
+            Ok(Err(why)) => Err(StepError::new_err(why)),
+            Ok(Ok(r)) => {
                 r.map_err(sim_error)?;
                 self.poisoned = None;
                 Ok(())
