@@ -37,7 +37,9 @@ class Simulation:
     """A steppable MPM simulation with kinematic tools, built from a scene file.
 
     ``threads``: worker threads of this simulation (default: the process-wide pool,
-    one per core). Results are bit-identical for any thread count.
+    one per core). With ``threads=N`` a step runs on the calling thread and N - 1
+    workers of a pool the calling thread joins for its lifetime. Results are
+    bit-identical for any thread count.
     """
 
     def __init__(self, path: _Path, *, threads: Optional[int] = None) -> None: ...
