@@ -82,14 +82,12 @@ impl Pool {
             fallback: Arc::new(OnceLock::new()),
         };
         match threads {
-            None => {}
             Some(0) => return Err(PyValueError::new_err("threads must be at least 1")),
             // Start the threads now, so that a failure is an error of the constructor.
-            Some(n) => {
-                if own_pool(n).is_none() {
-                    pool.fallback(n).map_err(StepError::new_err)?;
-                }
+            Some(n) if own_pool(n).is_none() => {
+                pool.fallback(n).map_err(StepError::new_err)?;
             }
+            _ => {}
         }
         Ok(pool)
     }
