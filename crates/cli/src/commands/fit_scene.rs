@@ -357,15 +357,7 @@ pub fn run(args: &FitArgs, scene_path: &Path) -> Result<(), CliError> {
             .map_err(CliError::input)?;
     }
 
-    let threads = match args.threads {
-        Some(0) => return Err(CliError::input("--threads must be at least 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| CliError::run(format!("cannot start {threads} worker threads: {e}")))?;
+    let (threads, pool) = super::worker_pool(args.threads)?;
 
     let scale = match kind {
         SeriesResidual::Absolute => {

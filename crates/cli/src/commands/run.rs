@@ -122,15 +122,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
 pub fn run_scene(args: RunArgs, interrupted: &AtomicBool) -> Result<Summary, CliError> {
     let (mut scene, name) = load_scene(args.scene.as_deref())?;
     select_device(&mut scene, args.device);
-    let threads = match args.threads.or(scene.simulation.threads) {
-        Some(0) => return Err(CliError::input("--threads must be at least 1")),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| CliError::run(format!("cannot start {threads} worker threads: {e}")))?;
+    let (threads, pool) = super::worker_pool(args.threads.or(scene.simulation.threads))?;
     // Count before allocating: a scene too big for the ids or the memory is refused
     // with its numbers instead of aborting on out-of-memory.
     super::check::check_size(&scene)?;
