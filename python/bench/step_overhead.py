@@ -56,8 +56,13 @@ def main() -> None:
     print(f"load average at start {os.getloadavg()}", flush=True)
     py, rs = [], []
     for k in range(a.runs):
-        rs.append(rust_run(a.exe, a.scene, a.steps, a.threads))
-        py.append(python_run(a.scene, a.steps, a.threads))
+        # Alternate which side runs first, so that neither always follows the other.
+        if k % 2 == 0:
+            rs.append(rust_run(a.exe, a.scene, a.steps, a.threads))
+            py.append(python_run(a.scene, a.steps, a.threads))
+        else:
+            py.append(python_run(a.scene, a.steps, a.threads))
+            rs.append(rust_run(a.exe, a.scene, a.steps, a.threads))
         print(f"run {k + 1}: rust {rs[-1]:.3f} ms/step, python {py[-1]:.3f} ms/step", flush=True)
     mr, mp = statistics.median(rs), statistics.median(py)
     ratios = [p / r for p, r in zip(py, rs)]

@@ -2,8 +2,9 @@
 //! `plugins/native` gives the same `series.csv` as the built-in `neo-hookean` law to
 //! round-off, the von Mises UMAT with state variables the same as the built-in
 //! `fixed-corotated` + `plasticity = "von-mises"`, a run of it resumed from a
-//! checkpoint the same rows as the run that never stopped, and scene errors of the
-//! `umat` model (wrong `nstatv`, f32, SPH) are located.
+//! checkpoint the same rows as the run that never stopped, the same on the explicit SPH
+//! solver, and scene errors of the `umat` model (wrong `nstatv`, f32, an implicit SPH
+//! step) are located.
 
 mod common;
 use common::*;
@@ -152,6 +153,52 @@ fn von_mises_umat_scene_matches_the_built_in_return_to_round_off() {
     assert!(elastic > 1e-2, "plasticity changed nothing: {elastic:e}");
 }
 
+/// The SPH 8-node bar of `seed_bar_8.toml` with `material`, undeformed at t = 0, its
+/// free face pulled by 20 % in 10 ms (0.2 m/s) and held until 50 ms.
+fn sph_bar(material: &str) -> String {
+    let text = replace(
+        &scene_text("seed_bar_8.toml"),
+        "model = \"neo-hookean\"\nyoungs_modulus = 100.0\npoisson_ratio = 0.0\n",
+        material,
+    );
+    let text = replace(
+        &text,
+        "initial_deformation = [[1.002, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n",
+        "",
+    );
+    let text = replace(&text, "end_time = 0.5", "end_time = 0.05");
+    format!(
+        "{text}\n[[sph.prescribed]]\nmin = [0.0099, -1.0, -1.0]\nmax = [1.0, 1.0, 1.0]\n\
+         velocity = [0.2, 0.0, 0.0]\nstop = 0.01\n"
+    )
+}
+
+/// On the explicit SPH solver too (`crates/sph/src/history.rs`), the von Mises UMAT with
+/// state variables gives the built-in law's `series.csv` to round-off (the bar's pulled
+/// face, 20 % at a stress several times the yield stress), and plasticity mattered.
+#[test]
+fn von_mises_umat_on_sph_matches_the_built_in_return_to_round_off() {
+    let Some(lib) = von_mises_lib() else { return };
+    let mut series = Vec::new();
+    for (name, material) in von_mises_materials(lib) {
+        let dir = scratch(&format!("umat-vm-sph-{name}"));
+        std::fs::write(dir.join("scene.toml"), sph_bar(&material)).unwrap();
+        let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--out", "out"]);
+        assert!(out.status.success(), "{name}: {}", stderr(&out));
+        series.push(read_series(&dir.join("out/series.csv")));
+    }
+    let ((ha, a), (hb, b), (he, e)) = (&series[0], &series[1], &series[2]);
+    assert_eq!(ha, hb);
+    assert_eq!(ha, he);
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() >= 500, "{} rows", a.len());
+    let worst = series_difference(ha, a, b);
+    let elastic = series_difference(ha, a, e);
+    println!("SPH: largest relative series difference: UMAT {worst:e}, elastic law {elastic:e}");
+    assert!(worst < 1e-9, "largest relative series difference {worst:e}");
+    assert!(elastic > 1e-2, "plasticity changed nothing: {elastic:e}");
+}
+
 /// A run of the von Mises UMAT resumed from a checkpoint (its STATEV travel in it)
 /// writes exactly the rows of the run that never stopped.
 #[test]
@@ -263,7 +310,7 @@ fn umat_scene_errors_are_located() {
             "{material}: {e}"
         );
     }
-    // f32, and the SPH solver (no per-particle state rows there).
+    // f32, and an implicit SPH step (which would not advance the state rows).
     let material = format!(
         "model = \"umat\"\nplugin = \"{}\"\n{props}\nnstatv = 10\n",
         vm.display()
@@ -274,13 +321,13 @@ fn umat_scene_errors_are_located() {
         "solver = \"mpm\"\nprecision = \"f32\"\n",
     );
     let sph = replace(
-        &scene_text("seed_bar_8.toml"),
-        "model = \"neo-hookean\"\nyoungs_modulus = 100.0\npoisson_ratio = 0.0\n",
-        &material,
+        &sph_bar(&material),
+        "integrator = \"symplectic-euler\"",
+        "integrator = \"newmark\"",
     );
     for (name, text, expect) in [
         ("f32", f32, "double precision"),
-        ("sph", sph, "only in the MPM solver"),
+        ("sph", sph, "only the explicit integrator"),
     ] {
         std::fs::write(dir.join("scene.toml"), text).unwrap();
         let out = run_in(&dir, &["run", "scene.toml", "--quiet", "--force"]);

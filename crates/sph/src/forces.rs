@@ -20,6 +20,7 @@ use rayon::prelude::*;
 use nalgebra::SMatrix;
 
 use crate::corrected_gradient::{quadratic_monomials, CorrectedGradients};
+use crate::history::History;
 use crate::kugelstadt2021_hourglass::{error_vector, error_vector_quadratic};
 use crate::neighbours::NeighbourLists;
 
@@ -318,14 +319,30 @@ impl Model {
 
     /// Pass 1 (stress) and pass 2 (gather): internal forces into `fields.force` from the
     /// F, Fe already in `fields` (see [`Model::deformation`]).
-    pub fn forces(&self, x: &[Vec3<f64>], plastic: Option<&Plastic>, fields: &mut Fields) {
+    ///
+    /// The stress of a law with a history comes from its rows in `history`
+    /// ([`History::first_piola`]).
+    pub fn forces(
+        &self,
+        x: &[Vec3<f64>],
+        plastic: Option<&Plastic>,
+        history: Option<&History>,
+        fields: &mut Fields,
+    ) {
         for g in &self.groups {
             let r = g.range.clone();
             let mat = &g.material;
-            fields.fe[r.clone()]
-                .par_chunks(CHUNK)
-                .zip(fields.p[r].par_chunks_mut(CHUNK))
-                .for_each(|(fe, p)| mat.first_piola_batch(fe, p));
+            match (mat.history(), history) {
+                (Some(law), Some(h)) => fields.f[r.clone()]
+                    .par_chunks(CHUNK)
+                    .zip(fields.p[r.clone()].par_chunks_mut(CHUNK))
+                    .enumerate()
+                    .for_each(|(c, (f, p))| h.first_piola(law, r.start + c * CHUNK, f, p)),
+                _ => fields.fe[r.clone()]
+                    .par_chunks(CHUNK)
+                    .zip(fields.p[r].par_chunks_mut(CHUNK))
+                    .for_each(|(fe, p)| mat.first_piola_batch(fe, p)),
+            }
         }
         if self.hg_quadratic() {
             self.forces_quadratic_hourglass(x, plastic, fields);
@@ -533,16 +550,28 @@ impl Model {
             });
     }
 
-    /// Elastic energy Σ V_i Ψ(Fe_i) and hourglass energy, J, from the F, Fe in `fields`.
-    pub fn energy(&self, x: &[Vec3<f64>], fields: &Fields) -> (f64, f64) {
+    /// Elastic energy Σ V_i Ψ(Fe_i) and hourglass energy, J, from the F, Fe in `fields`
+    /// (and, for a law with a history, its rows in `history`).
+    pub fn energy(
+        &self,
+        x: &[Vec3<f64>],
+        history: Option<&History>,
+        fields: &Fields,
+    ) -> (f64, f64) {
         let mut elastic = 0.0;
         let mut psi = Vec::new();
         for g in &self.groups {
             let r = g.range.clone();
             psi.clear();
             psi.resize(r.len(), 0.0);
-            g.material
-                .energy_density_batch(&fields.fe[r.clone()], &mut psi);
+            match (g.material.history(), history) {
+                (Some(law), Some(h)) => {
+                    h.energy_density(law, r.start, &fields.f[r.clone()], &mut psi)
+                }
+                _ => g
+                    .material
+                    .energy_density_batch(&fields.fe[r.clone()], &mut psi),
+            }
             elastic += psi
                 .iter()
                 .zip(&self.quad[r])

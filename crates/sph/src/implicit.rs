@@ -751,12 +751,13 @@ impl SphSolver {
     ) -> f64 {
         self.model
             .deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
+        // No history rows: `SphSolver::new` refuses laws with a history here.
         if with_grad {
             self.model
-                .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+                .forces(&self.x, self.plastic.as_ref(), None, &mut self.fields);
         }
         let (e_el, e_hg) = if with_energy {
-            self.model.energy(&self.x, &self.fields)
+            self.model.energy(&self.x, None, &self.fields)
         } else {
             (f64::NAN, 0.0)
         };
@@ -1036,7 +1037,7 @@ impl SphSolver {
         if let Some(pl) = self.plastic.as_mut() {
             self.stats.plastic_flowed = self.model.plastic_return(&mut self.fields, pl);
             self.model
-                .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+                .forces(&self.x, self.plastic.as_ref(), None, &mut self.fields);
         }
         // The colliders' reported forces at the end of the step.
         self.record_penalty_forces();

@@ -31,6 +31,7 @@ pub mod boundary;
 pub mod corrected_gradient;
 pub mod error;
 pub mod forces;
+pub mod history;
 pub mod implicit;
 pub mod kernel;
 pub mod kugelstadt2021_hourglass;

@@ -331,34 +331,31 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
     let materials = scene
         .resolve_materials::<f64>(registry)
         .map_err(|e| SphError::Scene(e.to_string()))?;
-    // A law with a history (an Abaqus UMAT with state variables, the viscoelastic law)
-    // needs per-particle rows this solver does not carry: refused at the material's
-    // model key.
-    for (i, (m, law)) in scene.materials.iter().zip(&materials).enumerate() {
-        if law.history().is_some() && scene.bodies.iter().any(|b| b.material == i) {
-            let why = "a law with a history (per-particle state variables: an Abaqus UMAT \
-                       with nstatv > 0, the `viscoelastic` law's Maxwell branches) runs only \
-                       in the MPM solver; SPH carries no per-particle state rows (use solver \
-                       = \"mpm\"; for a UMAT, nstatv = 0 for a stateless routine)"
-                .to_string();
-            let error = match m.source {
-                deform_core::scene::MaterialSource::Plugin { .. } => {
-                    deform_core::material::MaterialError::Plugin {
-                        plugin: m.model_name(),
-                        why,
-                    }
-                }
-                _ => deform_core::material::MaterialError::Conflict {
-                    model: m.model_name(),
-                    why: format!("solver = \"sph\": {why}"),
-                },
-            };
-            let e = deform_core::scene::SceneError::Material {
-                location: m.model_location().clone(),
-                material: m.name.clone(),
-                error: Box::new(error),
-            };
-            return Err(SphError::Scene(e.to_string()));
+    // A law with a history (the `viscoelastic` law's Maxwell branches, an Abaqus UMAT
+    // with state variables) runs with the explicit integrator, which advances its rows
+    // once per step (`history.rs`); an implicit one is refused at its key.
+    if params.integrator.is_implicit() {
+        let historic = scene
+            .materials
+            .iter()
+            .zip(&materials)
+            .enumerate()
+            .find(|(i, (_, law))| {
+                law.history().is_some() && scene.bodies.iter().any(|b| b.material == *i)
+            });
+        if let Some((_, (m, _))) = historic {
+            return Err(bad(
+                s,
+                "integrator",
+                format!(
+                    "is `{}`, but material `{}` (model `{}`) has a history (per-particle \
+                     state: Maxwell branches, UMAT state variables), which only the explicit \
+                     integrator advances (integrator = \"symplectic-euler\", or leave the key out)",
+                    s.integrator.as_deref().unwrap_or("?"),
+                    m.name,
+                    m.model_name()
+                ),
+            ));
         }
     }
     let parse_centering = |c: &str, key: &str| match c {

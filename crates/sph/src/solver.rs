@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use deform_core::material::wave_speed;
+use deform_core::material::{wave_speed, Increment};
 use deform_core::solver::{
     row_major, Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench,
 };
@@ -16,6 +16,7 @@ use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
 use crate::corrected_gradient::{CorrectedGradients, GradientOrder};
 use crate::error::SphError;
 use crate::forces::{Fields, Group, Model, Plastic};
+use crate::history::History;
 use crate::implicit::{ImplicitState, NewtonParams, NewtonStats};
 use crate::kernel::KernelKind;
 use crate::kugelstadt2021_hourglass::pair_weights;
@@ -211,6 +212,8 @@ pub struct SphSolver {
     pub(crate) a: Vec<Vec3<f64>>,
     pub(crate) fields: Fields,
     pub(crate) plastic: Option<Plastic>,
+    /// History rows of laws with a history (`history.rs`); `None` without such a law.
+    pub(crate) history: Option<History>,
     pub(crate) kin: Vec<Kinematic>,
     pub(crate) prescribed: Vec<Prescribed>,
     pub(crate) loads: Vec<(Vec<usize>, Vec<f64>, Load)>,
@@ -430,6 +433,19 @@ impl SphSolver {
             state: vec![PlasticState::default(); n],
         });
         let hg_factor = (1.0 + params.hourglass).sqrt();
+        if params.integrator.is_implicit() {
+            if let Some(g) = model.groups.iter().find(|g| g.material.history().is_some()) {
+                return Err(invalid(
+                    "integrator",
+                    format!(
+                        "material `{}` has a history (per-particle state: Maxwell branches, \
+                         UMAT state variables), which only the explicit integrator \
+                         (symplectic Euler) advances",
+                        g.name
+                    ),
+                ));
+            }
+        }
         let implicit = if params.integrator.is_implicit() {
             Some(ImplicitState::new(&model, &kin, &params.newton)?)
         } else {
@@ -443,6 +459,7 @@ impl SphSolver {
             a: vec![Vec3::zeros(); n],
             fields: Fields::new(n),
             plastic,
+            history: None,
             kin,
             prescribed: boundary.prescribed.clone(),
             loads,
@@ -458,6 +475,8 @@ impl SphSolver {
             implicit,
             stats: StepStats::default(),
         };
+        s.model.deformation(&s.x, s.plastic.as_ref(), &mut s.fields);
+        s.history = History::new(&s.model.groups, &s.fields.f);
         s.refresh_forces();
         if s.params.integrator == Integrator::Newmark {
             // a0 = M⁻¹ f(x0) for the first Newmark step.
@@ -559,22 +578,27 @@ impl SphSolver {
 
     /// Energies: (elastic Σ V Ψ, hourglass) at the current state, J.
     pub fn energies(&self) -> (f64, f64) {
-        self.model.energy(&self.x, &self.fields)
+        self.model
+            .energy(&self.x, self.history.as_ref(), &self.fields)
     }
 
     /// Total elastic + hourglass energy of positions `x` (same plastic state), J.
     pub fn energy_at(&self, x: &[Vec3<f64>]) -> f64 {
         let mut f = self.fields.clone();
         self.model.deformation(x, self.plastic.as_ref(), &mut f);
-        let (a, b) = self.model.energy(x, &f);
+        let (a, b) = self.model.energy(x, self.history.as_ref(), &f);
         a + b
     }
 
     pub(crate) fn refresh_forces(&mut self) {
         self.model
             .deformation(&self.x, self.plastic.as_ref(), &mut self.fields);
-        self.model
-            .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+        self.model.forces(
+            &self.x,
+            self.plastic.as_ref(),
+            self.history.as_ref(),
+            &mut self.fields,
+        );
         self.forces_valid = true;
     }
 
@@ -771,8 +795,20 @@ impl SphSolver {
         if let Some(pl) = self.plastic.as_mut() {
             self.stats.plastic_flowed = self.model.plastic_return(&mut self.fields, pl);
         }
-        self.model
-            .forces(&self.x, self.plastic.as_ref(), &mut self.fields);
+        if let Some(h) = self.history.as_mut() {
+            let inc = Increment {
+                time: t,
+                dt,
+                number: self.stats.steps + 1,
+            };
+            h.advance(&self.model.groups, &self.fields.f, &inc);
+        }
+        self.model.forces(
+            &self.x,
+            self.plastic.as_ref(),
+            self.history.as_ref(),
+            &mut self.fields,
+        );
         self.forces_valid = true;
     }
 }
@@ -908,11 +944,14 @@ impl Solver for SphSolver {
                 frame
                     .von_mises
                     .push((1.5 * dev.component_mul(&dev).sum()).sqrt());
-                frame.plastic_strain.push(
-                    self.plastic
+                let history = g.material.history().zip(self.history.as_ref());
+                frame.plastic_strain.push(match history {
+                    Some((law, h)) => law.plastic_strain(h.row(law, i)).unwrap_or(0.0),
+                    None => self
+                        .plastic
                         .as_ref()
                         .map_or(0.0, |p| p.state[i].plastic_strain),
-                );
+                });
                 frame.material_id.push(g.material_id);
                 frame.stress.push(row_major(&sigma));
                 frame.deformation_gradient.push(row_major(&fe));

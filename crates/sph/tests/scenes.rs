@@ -6,6 +6,18 @@ use std::path::Path;
 use deform_core::scene::Scene;
 use deform_core::solver::Solver;
 
+/// 1-based line and column (in characters) of the first `needle` in `text`.
+fn line_col(text: &str, needle: &str) -> (usize, usize) {
+    let at = text.find(needle).unwrap();
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let col = before[before.rfind('\n').map_or(0, |i| i + 1)..]
+        .chars()
+        .count()
+        + 1;
+    (line, col)
+}
+
 fn load(name: &str) -> Scene {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../scenes")
@@ -80,16 +92,6 @@ fn sph_errors_are_located() {
     let registry = deform_materials::registry();
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/clamped_bar_bend.toml");
     let good = std::fs::read_to_string(p).unwrap();
-    let line_col = |text: &str, needle: &str| {
-        let at = text.find(needle).unwrap();
-        let before = &text[..at];
-        let line = before.matches('\n').count() + 1;
-        let col = before[before.rfind('\n').map_or(0, |i| i + 1)..]
-            .chars()
-            .count()
-            + 1;
-        (line, col)
-    };
     let cases: [(&str, &str, &str, &str); 10] = [
         // (replace, by, the value that must be pointed at, words of the message)
         (
@@ -164,10 +166,11 @@ fn sph_errors_are_located() {
     }
 }
 
-/// The `viscoelastic` law keeps per-particle rows that SPH does not carry: refused at
-/// the material's `model` key with the reason, not run without its history.
+/// The `viscoelastic` law (a law with a history) runs with the explicit integrator and
+/// is refused, at the `integrator` key, with an implicit one (which would not advance
+/// its rows).
 #[test]
-fn sph_refuses_the_viscoelastic_law_at_its_model_key() {
+fn sph_runs_the_viscoelastic_law_explicitly_and_refuses_it_implicitly() {
     let registry = deform_materials::registry();
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/seed_bar_8.toml");
     let good = std::fs::read_to_string(p).unwrap();
@@ -175,15 +178,23 @@ fn sph_refuses_the_viscoelastic_law_at_its_model_key() {
     assert!(good.contains(from));
     let text = good.replacen(from, "model = \"viscoelastic\"\ng1 = 0.3\ntau1 = 0.1", 1);
     let scene = Scene::parse(&text, "bar.toml").unwrap();
+    let mut solver = deform_sph::scene::build(&scene, &registry).unwrap();
+    for _ in 0..10 {
+        solver.step(1e-4).unwrap();
+    }
+    let explicit = "integrator = \"symplectic-euler\"";
+    assert!(text.contains(explicit));
+    let text = text.replacen(explicit, "integrator = \"backward-euler\"", 1);
+    let scene = Scene::parse(&text, "bar.toml").unwrap();
     let e = match deform_sph::scene::build(&scene, &registry) {
-        Ok(_) => panic!("SPH accepted a law with a history"),
+        Ok(_) => panic!("an implicit SPH step accepted a law with a history"),
         Err(e) => e.to_string(),
     };
-    let at = text.find("model = \"viscoelastic\"").unwrap();
-    let line = text[..at].matches('\n').count() + 1;
-    assert!(e.contains(&format!("bar.toml:{line}:")), "{e}");
+    // Located at the value, as every `sph.` key is.
+    let (line, col) = line_col(&text, "\"backward-euler\"");
+    assert!(e.starts_with(&format!("bar.toml:{line}:{col}: ")), "{e}");
     assert!(
-        e.contains("viscoelastic") && e.contains("only in the MPM solver"),
+        e.contains("`report`") && e.contains("viscoelastic") && e.contains("explicit"),
         "{e}"
     );
 }

@@ -22,13 +22,14 @@
 //!   calls the routine once per particle with DFGRD0 = DFGRD1 = F₀ (the body's initial
 //!   gradient), STRESS = 0, SSE = 0, STATEV = 0, DTIME = 0, TIME = (0, 0), KINC = 0, and
 //!   keeps what it returns (a routine initialises its state there: an all-zero STATEV is
-//!   the virgin state); in every MPM step it calls it with DFGRD0 = F_n, DFGRD1 = F_{n+1},
+//!   the virgin state); in every step (MPM, explicit SPH) it calls it with DFGRD0 = F_n, DFGRD1 = F_{n+1},
 //!   STRESS = σ_n, SSE = SSE_n, STATEV = STATEV_n, DTIME = dt, TIME = (t_n, t_n),
 //!   KINC = the step number, NOEL = the particle's id + 1, and stores σ_{n+1}, SSE and
 //!   STATEV_{n+1}. The rows move with the particles and are written into checkpoints;
 //!   `plastic_strain_statev = k` names STATEV(k) as the equivalent plastic strain, which
 //!   frames then carry as `plastic_strain`.
-//!   Only the MPM solver in `f64` runs such a law (SPH refuses it with a located error);
+//!   The MPM solver in `f64` and the explicit SPH solver run such a law (f32 MPM and
+//!   the implicit SPH integrators refuse it with a located error);
 //!   its point-wise [`Material`] methods give the response from the virgin state in one
 //!   increment (STATEV = 0, DFGRD0 = DFGRD1 = F), which is what the CFL estimate and the
 //!   conformance checks see;
