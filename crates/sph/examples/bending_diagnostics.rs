@@ -44,6 +44,7 @@ fn main() {
                         material_id: 0,
                         density: 1000.0,
                         velocity: [0.0; 3],
+                        angular_velocity: None,
                         initial_deformation: None,
                     }],
                     SphParams {

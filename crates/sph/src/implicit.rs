@@ -1093,6 +1093,7 @@ mod tests {
                 material_id: 0,
                 density: 10.0,
                 velocity: [0.0; 3],
+                angular_velocity: None,
                 initial_deformation: None,
             };
             let mut s = SphSolver::new(vec![body], params, Boundary::default()).unwrap();
@@ -1140,6 +1141,7 @@ mod tests {
                         material_id: 0,
                         density: 10.0,
                         velocity: [0.0; 3],
+                        angular_velocity: None,
                         initial_deformation: None,
                     }],
                     SphParams {

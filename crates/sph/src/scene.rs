@@ -413,12 +413,6 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
     }
     let mut bodies = Vec::new();
     for (k, b) in scene.bodies.iter().enumerate() {
-        if b.angular_velocity.is_some() {
-            return Err(SphError::Scene(format!(
-                "body {}: angular_velocity is not supported by the SPH solver",
-                k + 1
-            )));
-        }
         let particles = match s.points.iter().find(|p| p.body == k + 1) {
             Some(p) => ParticleSet::from_file(&base.join(&p.file), p.volume)?,
             None => {
@@ -451,6 +445,7 @@ pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<SphSolver, Sp
             material_id: b.material as u32,
             density: m.density,
             velocity: b.velocity,
+            angular_velocity: b.angular_velocity.map(|w| (w, b.shape.reference_point())),
             initial_deformation: f0,
         });
     }

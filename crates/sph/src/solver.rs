@@ -157,6 +157,9 @@ pub struct BodySpec {
     pub density: f64,
     /// Initial velocity, m/s.
     pub velocity: [f64; 3],
+    /// Initial spin: (ω in rad/s, centre in m). A particle at rest position X starts
+    /// with `velocity` + ω × (X − centre), as an MPM body with `angular_velocity` does.
+    pub angular_velocity: Option<([f64; 3], [f64; 3])>,
     /// Initial uniform deformation F0 about `anchor` (m): x = anchor + F0 (X − anchor)
     /// for every particle that is not fixed.
     pub initial_deformation: Option<([[f64; 3]; 3], [f64; 3])>,
@@ -407,6 +410,9 @@ impl SphSolver {
                     continue;
                 }
                 v[i] = Vec3::from(b.velocity);
+                if let Some((w, c)) = b.angular_velocity {
+                    v[i] += Vec3::from(w).cross(&(x0[i] - Vec3::from(c)));
+                }
                 if let Some((f0, anchor)) = b.initial_deformation {
                     let f0 = Mat3::from_fn(|r, c| f0[r][c]);
                     let a = Vec3::from(anchor);

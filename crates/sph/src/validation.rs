@@ -31,6 +31,7 @@ fn body(p: ParticleSet, m: Arc<dyn Material<f64>>, rho: f64, f0: Option<f64>) ->
         material_id: 0,
         density: rho,
         velocity: [0.0; 3],
+        angular_velocity: None,
         initial_deformation: f0
             .map(|a| ([[a, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.0; 3])),
     }
@@ -722,6 +723,7 @@ pub fn plastic_squeeze(
             material_id: 0,
             density: 1000.0,
             velocity: [0.0; 3],
+            angular_velocity: None,
             initial_deformation: None,
         }],
         params,

@@ -282,6 +282,7 @@ fn sph_one(law: &Arc<dyn Material<f64>>, target: f64) -> Result<(f64, f64, f64),
         material_id: 0,
         density: 1000.0,
         velocity: [0.0; 3],
+        angular_velocity: None,
         initial_deformation: Some((f0_rows, [0.5 * SPH_L, 0.5 * SPH_W, 0.5 * SPH_W])),
     };
     let params = SphParams {

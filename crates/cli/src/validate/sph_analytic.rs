@@ -38,6 +38,7 @@ fn bar8(stretch: f64, integrator: Integrator) -> Result<SphSolver, String> {
         material_id: 0,
         density: 100.0,
         velocity: [0.0; 3],
+        angular_velocity: None,
         initial_deformation: Some((
             [[1.0 + stretch, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             [0.0; 3],

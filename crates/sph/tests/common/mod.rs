@@ -94,6 +94,7 @@ pub fn body(particles: ParticleSet, material: Arc<dyn Material<f64>>, density: f
         material_id: 0,
         density,
         velocity: [0.0; 3],
+        angular_velocity: None,
         initial_deformation: None,
     }
 }
