@@ -7,7 +7,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
-        if let Err(e) = deform_core::scene::Scene::parse(text, "fuzz.toml") {
+        if let Err(e) = deform_scene::Scene::parse(text, "fuzz.toml") {
             // Every parse error is located.
             assert!(e.location().is_some(), "unlocated error: {e}");
         }

@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use crate::errors;
+use deform_scene::plugin::LoadPlugins;
 
 /// One `NAME=VALUE` assignment as `--param` takes it; a number is written in
 /// shortest round-trip form, so the law receives exactly the Python float.

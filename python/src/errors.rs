@@ -16,9 +16,9 @@ use std::error::Error;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use deform_cli::CliError;
-use deform_core::scene::SceneError as CoreSceneError;
 use deform_mpm::scene::SceneBuildError;
 use deform_mpm::MpmError;
+use deform_scene::SceneError as CoreSceneError;
 use deform_sim::SimError;
 use pyo3::exceptions::{PyException, PyOSError};
 use pyo3::PyErr;

@@ -10,7 +10,7 @@ use std::cell::RefCell;
 use std::sync::{Arc, OnceLock};
 
 use deform_core::collider::Pose;
-use deform_core::scene::Scene;
+use deform_scene::Scene;
 use deform_sim::{SimError, Simulation as Sim};
 use nalgebra::{UnitQuaternion, Vector3};
 use numpy::{PyArray1, PyArray2, PyArray3};
@@ -193,7 +193,7 @@ impl Simulation {
     fn new(path: std::path::PathBuf, threads: Option<usize>) -> PyResult<Self> {
         let origin = path.display().to_string();
         let text = std::fs::read_to_string(&path).map_err(|error| {
-            errors::sim_error(SimError::Scene(deform_core::scene::SceneError::Io {
+            errors::sim_error(SimError::Scene(deform_scene::SceneError::Io {
                 path: origin.clone(),
                 error,
             }))

@@ -10,6 +10,7 @@ use deform_core::material::conformance::{check_material, ConformanceOptions};
 use deform_core::material::{MaterialRegistry, Params};
 use deform_core::math::{Mat3, Vec3};
 use deform_core::Material;
+use deform_scene::plugin::LoadPlugins;
 
 type Law = Arc<dyn Material<f64>>;
 /// A law, its W'(Ī1) written independently, and its κ.
@@ -223,10 +224,10 @@ const NH_LAMBDA: f64 = 300.0;
 
 fn umat_law(path: &Path, props: &[f64]) -> Result<Arc<dyn Material<f64>>, String> {
     let mut r = MaterialRegistry::new();
-    let name = deform_core::plugin::umat::load_umat(&mut r, path).map_err(|e| e.to_string())?;
+    let name = deform_scene::plugin::umat::load_umat(&mut r, path).map_err(|e| e.to_string())?;
     let mut p = Params::new();
     for (k, v) in props.iter().enumerate() {
-        p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
+        p.insert(&deform_scene::plugin::umat::prop_key(k + 1), *v);
     }
     r.create::<f64>(&name, p).map_err(|e| e.to_string())
 }
@@ -321,7 +322,7 @@ fn faulty_umats_are_clear_errors() {
     // With state variables the same routine is a history-dependent law whose rows hold
     // F_n, σ_n, SSE and the four STATEV.
     let mut r = MaterialRegistry::new();
-    let name = deform_core::plugin::umat::load_umat(&mut r, path).unwrap();
+    let name = deform_scene::plugin::umat::load_umat(&mut r, path).unwrap();
     let law = r
         .create::<f64>(
             &name,
@@ -332,7 +333,7 @@ fn faulty_umats_are_clear_errors() {
         )
         .unwrap();
     let h = law.history().expect("nstatv > 0 gives a history");
-    assert_eq!(h.len(), deform_core::plugin::umat::ROW_STATEV + 4);
+    assert_eq!(h.len(), deform_scene::plugin::umat::ROW_STATEV + 4);
     for bad in [2.5, 1e9] {
         let e = r
             .create::<f64>(
@@ -357,7 +358,7 @@ fn faulty_umats_are_clear_errors() {
         .to_string();
     assert!(e.contains("double precision"), "{e}");
     // A library without a UMAT symbol.
-    let e = deform_core::plugin::umat::load_umat(&mut r, deform_native_plugins::gent_c())
+    let e = deform_scene::plugin::umat::load_umat(&mut r, deform_native_plugins::gent_c())
         .unwrap_err()
         .to_string();
     assert!(e.contains("no symbol `umat_`"), "{e}");
@@ -369,10 +370,10 @@ fn umat_law_with(
     nstatv: usize,
 ) -> Result<Arc<dyn Material<f64>>, String> {
     let mut r = MaterialRegistry::new();
-    let name = deform_core::plugin::umat::load_umat(&mut r, path).map_err(|e| e.to_string())?;
+    let name = deform_scene::plugin::umat::load_umat(&mut r, path).map_err(|e| e.to_string())?;
     let mut p = Params::new().with("nstatv", nstatv as f64);
     for (k, v) in props.iter().enumerate() {
-        p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
+        p.insert(&deform_scene::plugin::umat::prop_key(k + 1), *v);
     }
     r.create::<f64>(&name, p).map_err(|e| e.to_string())
 }
@@ -420,7 +421,7 @@ fn von_mises_umat_matches_the_built_in_return_state_by_state() {
     assert_eq!(umat.p_wave_modulus(), VM[1] + 2.0 * VM[0]);
     let hist = umat.history().expect("nstatv = 10 gives a history");
     let w = hist.len();
-    assert_eq!(w, deform_core::plugin::umat::ROW_STATEV + 10);
+    assert_eq!(w, deform_scene::plugin::umat::ROW_STATEV + 10);
     // The path: F(s) for s in [0, 3].
     let path_f = |s: f64| -> Mat3<f64> {
         let (l, g) = if s <= 1.0 {
@@ -517,12 +518,12 @@ fn state_variable_umat_errors_are_clear() {
     assert!(e.contains("NPROPS = 3"), "{e}");
     // plastic_strain_statev must name one of the state variables.
     let mut r = MaterialRegistry::new();
-    let name = deform_core::plugin::umat::load_umat(&mut r, vm).unwrap();
+    let name = deform_scene::plugin::umat::load_umat(&mut r, vm).unwrap();
     let mut p = Params::new()
         .with("nstatv", 10.0)
         .with("plastic_strain_statev", 11.0);
     for (k, v) in VM.iter().enumerate() {
-        p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
+        p.insert(&deform_scene::plugin::umat::prop_key(k + 1), *v);
     }
     let e = r
         .create::<f64>(&name, p)

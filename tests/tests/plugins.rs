@@ -8,9 +8,10 @@ use std::sync::Arc;
 use deform_core::material::conformance::{check_material, ConformanceOptions, GradientRange, Rng};
 use deform_core::material::{MaterialError, MaterialRegistry, Params};
 use deform_core::math::{Mat3, Vec3};
-use deform_core::plugin::{PluginLibrary, PluginMaterial};
 use deform_core::Material;
 use deform_plugin_testkit::{cdylib, cdylib_dir, PLUGIN_CRATES};
+use deform_scene::plugin::LoadPlugins;
+use deform_scene::plugin::{PluginLibrary, PluginMaterial};
 
 /// Parameters of each plugin law for the tests (Pa).
 fn params(model: &str) -> Params {
@@ -518,7 +519,7 @@ particles_per_cell = 1
 
 #[test]
 fn scenes_take_plugins_by_path_and_linked_plugins_by_name() {
-    use deform_core::scene::Scene;
+    use deform_scene::Scene;
     let path = cdylib("mooney-rivlin");
     let mr = "c10 = 30.0\nc01 = 12.0\nkappa = 900.0";
     // plugin = "path" (absolute here; relative paths are taken from the scene's folder).
@@ -609,12 +610,12 @@ fn model_names_are_searched_on_deform_plugin_path() {
 #[test]
 #[ignore = "child process of model_names_are_searched_on_deform_plugin_path (needs DEFORM_PLUGIN_PATH)"]
 fn search_path_child() {
-    let dirs = deform_core::plugin::plugin_search_path();
+    let dirs = deform_scene::plugin::plugin_search_path();
     assert_eq!(dirs.len(), 2, "{dirs:?}");
     // A scene naming a model the registry does not have (an empty registry here, as a
     // deform without the linked crates): found on the path as libknowles.so.
     let text = scene_text("model = \"knowles\"\nmu = 80.0\nkappa = 900.0");
-    let s = deform_core::scene::Scene::parse(&text, "s.toml").unwrap();
+    let s = deform_scene::Scene::parse(&text, "s.toml").unwrap();
     let mut r = MaterialRegistry::new();
     s.load_plugins(&mut r).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(

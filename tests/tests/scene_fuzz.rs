@@ -8,7 +8,7 @@
 //! (`PROPTEST_CASES=N` for more cases; the cargo-fuzz target is in `fuzz/`,
 //! `docs/stability.md`).
 
-use deform_core::scene::Scene;
+use deform_scene::Scene;
 use proptest::prelude::*;
 
 const SCENES: [&str; 5] = [

@@ -2,7 +2,7 @@
 //! two bodies), materials (every built-in elastic law, some with plasticity, random
 //! stiffness), velocities and spins up to the wave speed, kernels and transfers; each
 //! run for a bounded number of steps at dt = stable_dt ("auto"), watched by
-//! `deform_core::stability::RunMonitor`. Also: a fixed dt above the stable limit is
+//! `deform_cli::stability::RunMonitor`. Also: a fixed dt above the stable limit is
 //! refused with `StepError::Unstable` and a clear message, and "auto" never is.
 //!
 //! Run: `cargo test -p deform-tests --release --test stress_scenes`
@@ -10,10 +10,10 @@
 
 use std::sync::Arc;
 
+use deform_cli::stability::{FailureKind, RunMonitor, StabilityLimits};
 use deform_core::material::conformance::Rng;
 use deform_core::material::Params;
 use deform_core::solver::{FrameData, Solver, StepError};
-use deform_core::stability::{FailureKind, RunMonitor, StabilityLimits};
 use deform_mpm::{Body, Kernel, MaterialGroup, MpmParams, MpmSolver, Transfer, Volume, Wall};
 
 /// One random scene: the solver, a description, and whether every law is invertible.
@@ -155,7 +155,7 @@ fn random_scene(rng: &mut Rng) -> RandomScene {
 }
 
 /// Runs `steps` steps at dt = stable_dt; returns the classified failure, if any.
-fn run_auto(scene: &mut RandomScene, steps: usize) -> Option<deform_core::stability::Failure> {
+fn run_auto(scene: &mut RandomScene, steps: usize) -> Option<deform_cli::stability::Failure> {
     let s = &mut scene.solver;
     let mut frame = FrameData::default();
     s.frame(&mut frame);
@@ -287,7 +287,7 @@ fn fixed_dt_above_the_limit_is_refused_with_a_clear_message() {
                     msg.contains("exceeds the stable limit") && msg.contains("CFL"),
                     "{msg}"
                 );
-                let f = deform_core::stability::classify_step_error(
+                let f = deform_cli::stability::classify_step_error(
                     &StepError::Unstable {
                         dt: d,
                         limit: l,

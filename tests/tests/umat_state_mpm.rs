@@ -30,12 +30,12 @@ fn umat_path() -> Option<&'static Path> {
 
 fn umat_law(path: &Path) -> Arc<dyn Material<f64>> {
     let mut r = MaterialRegistry::new();
-    let name = deform_core::plugin::umat::load_umat(&mut r, path).unwrap();
+    let name = deform_scene::plugin::umat::load_umat(&mut r, path).unwrap();
     let mut p = Params::new()
         .with("nstatv", 10.0)
         .with("plastic_strain_statev", 10.0);
     for (k, v) in VM.iter().enumerate() {
-        p.insert(&deform_core::plugin::umat::prop_key(k + 1), *v);
+        p.insert(&deform_scene::plugin::umat::prop_key(k + 1), *v);
     }
     r.create::<f64>(&name, p).unwrap()
 }
@@ -262,7 +262,7 @@ fn umat_state_checkpoint_resumes_bit_identically() {
 fn faulty_solver(mode: f64, f11: f64) -> Result<MpmSolver<f64>, deform_mpm::MpmError> {
     let path = deform_native_plugins::umat_faulty().expect("built with the von Mises UMAT");
     let mut r = MaterialRegistry::new();
-    let name = deform_core::plugin::umat::load_umat(&mut r, path).unwrap();
+    let name = deform_scene::plugin::umat::load_umat(&mut r, path).unwrap();
     let law = r
         .create::<f64>(
             &name,

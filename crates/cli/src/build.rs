@@ -2,8 +2,8 @@
 //! the scene's plugins) and the solver the scene asks for.
 
 use deform_core::material::MaterialRegistry;
-use deform_core::scene::{Device, Scene, SolverKind};
 use deform_core::solver::Solver;
+use deform_scene::{Device, Scene, SolverKind};
 
 use crate::CliError;
 

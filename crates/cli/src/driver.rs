@@ -17,10 +17,10 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use deform_core::output::{PaceSummary, RunOutput, SeriesRow, StopReason, Summary};
-use deform_core::scene::{Scene, TimeStep};
+use crate::stability::{FractureWatch, Split};
 use deform_core::solver::{FrameData, ProbeReading, Solver, StepError, Wrench};
-use deform_core::stability::{FractureWatch, Split};
+use deform_scene::output::{PaceSummary, RunOutput, SeriesRow, StopReason, Summary};
+use deform_scene::{Scene, TimeStep};
 use deform_sim::pacing::{Pace, Pacer, WallClock};
 
 use crate::progress::Progress;
@@ -124,7 +124,7 @@ fn split_message(s: &Split, radius: f64) -> String {
 const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
 const CHECKPOINT_VERSION: u32 = 2;
 
-/// Writes `solver`'s checkpoint to `path` (atomically: `deform_core::output::write_atomic`).
+/// Writes `solver`'s checkpoint to `path` (atomically: `deform_scene::output::write_atomic`).
 pub fn write_checkpoint(
     solver: &dyn Solver,
     scene: &Scene,
@@ -138,7 +138,7 @@ pub fn write_checkpoint(
     if !solver.save_state(&mut out) {
         return Err("this solver cannot write checkpoints".into());
     }
-    deform_core::output::write_atomic(path, &out).map_err(|e| e.to_string())
+    deform_scene::output::write_atomic(path, &out).map_err(|e| e.to_string())
 }
 
 /// The checkpoint file of step `step` at time `t` (s): `checkpoint_<step>_<t>s.bin`,
@@ -230,14 +230,14 @@ pub fn run(
     info: &RunInfo,
     progress: &mut Progress,
     interrupted: &AtomicBool,
-) -> Result<Outcome, deform_core::output::OutputError> {
+) -> Result<Outcome, deform_scene::output::OutputError> {
     let sim = &scene.simulation;
     let end_time = sim.end_time;
     let frame_every = scene.output.frame_every;
     let series_every = scene.output.series_every as u64;
     let particles = solver.particle_count();
     // `Scene::extra_series_columns` has torque columns for MPM scenes.
-    let torques = sim.solver == deform_core::scene::SolverKind::Mpm;
+    let torques = sim.solver == deform_scene::SolverKind::Mpm;
 
     let mut frame = FrameData::default();
     let mut wrenches: Vec<Wrench> = Vec::new();
@@ -435,12 +435,12 @@ pub fn run(
         deform_version: env!("CARGO_PKG_VERSION").into(),
         versions,
         solver: match sim.solver {
-            deform_core::scene::SolverKind::Mpm => "mpm".into(),
-            deform_core::scene::SolverKind::Sph => "sph".into(),
+            deform_scene::SolverKind::Mpm => "mpm".into(),
+            deform_scene::SolverKind::Sph => "sph".into(),
         },
         precision: match sim.precision {
-            deform_core::scene::Precision::F64 => "f64".into(),
-            deform_core::scene::Precision::F32 => "f32".into(),
+            deform_scene::Precision::F64 => "f64".into(),
+            deform_scene::Precision::F32 => "f32".into(),
         },
         threads: info.threads,
         particles,

@@ -10,6 +10,7 @@ pub mod driver;
 mod error;
 pub mod progress;
 pub mod render;
+pub mod stability;
 mod validate;
 
 pub use error::CliError;

@@ -7,9 +7,9 @@ use common::*;
 
 use std::path::Path;
 
-use deform_core::output::{tools_vtu_bytes, vtu_bytes, PvdIndex, ToolFrame};
-use deform_core::scene::Field;
 use deform_core::solver::FrameData;
+use deform_scene::output::{tools_vtu_bytes, vtu_bytes, PvdIndex, ToolFrame};
+use deform_scene::Field;
 
 /// Decodes a PNG: (width, height, RGB pixels).
 fn png(path: &Path) -> (usize, usize, Vec<[u8; 3]>) {

@@ -399,7 +399,7 @@ fn fracture_watch_skips_a_umat_with_state_variables() {
             "\n[[material]]\nname = \"{name}\"\n{m}density = 1000.0\n\n[[body]]\nmaterial = \"{name}\"\nshape = \"box\"\nmin = [0.2, 0.3, 0.2]\nmax = [0.3, 0.4, 0.3]\n"
         ));
     }
-    let scene = deform_core::scene::Scene::parse(&text, "scene.toml").unwrap();
+    let scene = deform_scene::Scene::parse(&text, "scene.toml").unwrap();
     let registry = deform_cli::build::registry(&scene).unwrap();
     let laws = scene.resolve_materials::<f64>(&registry).unwrap();
     assert!(laws[0].history().is_some());

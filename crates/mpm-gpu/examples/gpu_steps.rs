@@ -1,6 +1,6 @@
 //! Times steps of a scene on the GPU: `gpu_steps [scene.toml] [steps]`.
-use deform_core::scene::Scene;
 use deform_core::solver::Solver;
+use deform_scene::Scene;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

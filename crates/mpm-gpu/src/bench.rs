@@ -5,8 +5,8 @@
 
 use std::time::Instant;
 
-use deform_core::scene::Scene;
 use deform_core::solver::Solver;
+use deform_scene::Scene;
 
 /// `scenes/bench_cube_big.toml`.
 pub const BENCH_CUBE_BIG: &str = include_str!("../../../scenes/bench_cube_big.toml");

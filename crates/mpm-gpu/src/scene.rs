@@ -3,11 +3,11 @@
 //! file refuses, with the scene key, what has no GPU kernel, and moves the rest over.
 
 use deform_core::material::{lame_from_params, MaterialRegistry};
-use deform_core::scene::{
+use deform_materials::plastic::{von_mises, PLASTICITY};
+use deform_scene::{
     Kernel, MaterialSource, Precision, Scene, Shape as SceneShape, SolverKind, ToolContact,
     Transfer,
 };
-use deform_materials::plastic::{von_mises, PLASTICITY};
 
 use crate::error::GpuError;
 use crate::layout::{Footprint, MAX_COLLIDERS};
@@ -109,9 +109,8 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
 pub fn check_scene(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
     let file = &scene.origin;
     let sim = &scene.simulation;
-    let at = |l: &Option<deform_core::scene::Location>| {
-        l.as_ref().map_or(file.clone(), |l| l.to_string())
-    };
+    let at =
+        |l: &Option<deform_scene::Location>| l.as_ref().map_or(file.clone(), |l| l.to_string());
     if sim.solver == SolverKind::Sph {
         return Err(unsupported(
             at(&sim.device_at),

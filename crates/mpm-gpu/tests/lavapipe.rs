@@ -2,9 +2,9 @@
 //! Mesa's lavapipe, `.ci/run` installs it). Without an adapter each test prints why
 //! and returns: a missing GPU is not a failure on a developer's machine.
 
-use deform_core::scene::Scene;
 use deform_core::solver::{Diagnostics, FrameData, Solver};
 use deform_mpm_gpu::{probe_adapter, GpuError};
+use deform_scene::Scene;
 
 const SMALL: &str = include_str!("../../../scenes/bench_cube_small.toml");
 

@@ -3,8 +3,8 @@
 //! step by step, on the GPU and on the CPU f32 solver at the same fixed dt, within 2 %
 //! RMS over closing, holding and lifting, relative to the peak grip.
 
-use deform_core::scene::Scene;
 use deform_core::solver::{Solver, Wrench};
+use deform_scene::Scene;
 
 const PINCH: &str = include_str!("../../../scenes/gripper_pinch_dough.toml");
 

@@ -2,8 +2,8 @@
 //! scene has one, file:line:column) before any device is opened; a scene too large for
 //! the adapter is refused before any buffer is made.
 
-use deform_core::scene::Scene;
 use deform_mpm_gpu::GpuError;
+use deform_scene::Scene;
 
 const SMALL: &str = include_str!("../../../scenes/bench_cube_small.toml");
 

@@ -9,9 +9,9 @@
 
 use std::path::Path;
 
-use deform_core::scene::{Scene, TimeStep};
 use deform_core::solver::Solver;
 use deform_mpm::scene::build_typed;
+use deform_scene::{Scene, TimeStep};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

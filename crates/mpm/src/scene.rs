@@ -1,4 +1,4 @@
-//! From a validated scene ([`deform_core::scene::Scene`]) to an [`MpmSolver`]: the
+//! From a validated scene ([`deform_scene::Scene`]) to an [`MpmSolver`]: the
 //! glue that knows both vocabularies, so the solver never sees TOML and the scene
 //! never sees solver types.
 //!
@@ -6,7 +6,7 @@
 //!   whose `stable_dt()` already includes it);
 //! * each `[[material]]` → a law created by the registry in the scene's precision;
 //! * each `[[body]]` → particles sampled on the cell-centred lattice
-//!   ([`deform_core::sampling`]) with uniform volume dx³ / (particles per cell) and a
+//!   ([`deform_scene::sampling`]) with uniform volume dx³ / (particles per cell) and a
 //!   rigid initial motion v + ω × (x − reference point) (APIC gets C = [ω]×);
 //! * each `[[collider]]` → a [`Collider`] whose local origin is the shape's reference
 //!   point (box centre, sphere/cylinder centre, a half-space's `point`, a mesh's own
@@ -15,11 +15,11 @@
 
 use deform_core::collider::Shape;
 use deform_core::material::{FactoryScalar, MaterialRegistry};
-use deform_core::sampling::sample_body;
-use deform_core::scene::{
-    self, Precision, Scene, SceneError, Transfer as SceneTransfer, Wall as SceneWall,
-};
 use deform_core::solver::Solver;
+use deform_scene::sampling::sample_body;
+use deform_scene::{
+    self as scene, Precision, Scene, SceneError, Transfer as SceneTransfer, Wall as SceneWall,
+};
 
 use crate::{
     Body, Boundary, Collider, Kernel, MaterialGroup, MpmError, MpmParams, MpmSolver, Probe,

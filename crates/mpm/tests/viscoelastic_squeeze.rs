@@ -175,7 +175,7 @@ fn a_viscoelastic_run_restored_from_a_checkpoint_continues_bit_for_bit() {
 /// a bad parameter is an error at its scene line.
 #[test]
 fn the_viscoelastic_dough_scene_builds_and_steps() {
-    use deform_core::scene::Scene;
+    use deform_scene::Scene;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../scenes/dough_squeeze_viscoelastic.toml");
     let text = std::fs::read_to_string(&path).unwrap();

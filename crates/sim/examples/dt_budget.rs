@@ -71,7 +71,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .build()?;
     pool.install(|| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         let mut sim = Simulation::load(&scene)?;
-        let end = deform_core::scene::Scene::load(&scene)?.simulation.end_time;
+        let end = deform_scene::Scene::load(&scene)?.simulation.end_time;
         let p = sim.solver().params().clone();
         let (cfl, dx) = (p.cfl, p.dx);
         let c0 = sim.solver().wave_speed();

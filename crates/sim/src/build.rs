@@ -4,8 +4,8 @@
 //! Threads: the caller's rayon pool (`ThreadPool::install`) decides, as in `deform run`.
 
 use deform_core::material::MaterialRegistry;
-use deform_core::scene::Scene;
 use deform_mpm::MpmSolver;
+use deform_scene::Scene;
 
 use crate::SimError;
 

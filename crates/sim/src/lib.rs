@@ -39,9 +39,9 @@ use std::time::Instant;
 
 use deform_core::collider::{ColliderState, MeshError, MeshSdf, Motion, Pose, Shape, TriangleMesh};
 use deform_core::material::MaterialRegistry;
-use deform_core::scene::{Scene, SceneError, TimeStep};
 use deform_core::solver::{Diagnostics, FrameData, Solver, StepError, Wrench};
 use deform_mpm::{CheckpointError, MpmError, MpmSolver, Particles};
+use deform_scene::{Scene, SceneError, TimeStep};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Why a simulation could not be built, stepped, saved or restored.
@@ -419,13 +419,13 @@ impl Simulation {
         out
     }
 
-    /// Writes a checkpoint file atomically (`deform_core::output::write_atomic`: a
+    /// Writes a checkpoint file atomically (`deform_scene::output::write_atomic`: a
     /// temporary name unique to the process and the call, then a rename), so a crash
     /// never leaves a half-written checkpoint under `path` and two writers never share
     /// a temporary file.
     pub fn save_checkpoint(&self, path: &Path) -> Result<(), SimError> {
-        use deform_core::output::OutputError;
-        deform_core::output::write_atomic(path, &self.checkpoint_bytes()).map_err(|e| {
+        use deform_scene::output::OutputError;
+        deform_scene::output::write_atomic(path, &self.checkpoint_bytes()).map_err(|e| {
             SimError::Io {
                 path: path.display().to_string(),
                 error: match e {

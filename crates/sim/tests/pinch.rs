@@ -87,7 +87,7 @@ fn grid_contact_alone_lets_particles_into_the_fingers() {
     // Documents why the push-out exists: with it disabled, the same pinch leaves
     // particles inside the fingers (the grid condition acts on nodes, and a particle's
     // velocity blends nodes inside and outside the finger).
-    let scene = deform_core::scene::Scene::parse(&common::pinch_scene(0.004, 2), "p.toml").unwrap();
+    let scene = deform_scene::Scene::parse(&common::pinch_scene(0.004, 2), "p.toml").unwrap();
     let registry = deform_materials::registry();
     let mut params = deform_sim::build::params(&scene).unwrap();
     params.particle_pushout = false;
@@ -99,7 +99,7 @@ fn grid_contact_alone_lets_particles_into_the_fingers() {
         .bodies
         .iter()
         .map(|b| {
-            let s = deform_core::sampling::sample_body(b, params.domain_min, params.dx);
+            let s = deform_scene::sampling::sample_body(b, params.domain_min, params.dx);
             deform_mpm::Body::new(
                 b.material,
                 s.positions,

@@ -18,7 +18,7 @@ pub enum Region {
         max: [f64; 3],
     },
     /// Particles inside a scene shape (rest positions).
-    Shape(deform_core::scene::Shape),
+    Shape(deform_scene::Shape),
     /// Particles within `radius` (m) of `center` (m).
     Sphere {
         /// Centre, m.

@@ -58,7 +58,7 @@ pub enum SphError {
     #[error("{location}: `sph.{key}` {problem}")]
     SceneValue {
         /// `file:line:column` of the value (of the `[sph]` table when the key is absent).
-        location: deform_core::scene::Location,
+        location: deform_scene::Location,
         /// The key below `[sph]`, e.g. `hourglass` or `fixed.2` (1-based entry).
         key: String,
         /// What is wrong and what was expected.

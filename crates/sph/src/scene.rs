@@ -1,12 +1,12 @@
-//! Scene → [`SphSolver`]: the `[sph]` table ([`deform_core::scene::SphSection`]), the
+//! Scene → [`SphSolver`]: the `[sph]` table ([`deform_scene::SphSection`]), the
 //! bodies, probes and colliders of a [`Scene`].
 
 use std::path::Path;
 
 use deform_core::collider::{self, Collider};
 use deform_core::material::MaterialRegistry;
-use deform_core::scene::sph::SphRegion;
-use deform_core::scene::{self, Scene, Shape, SphSection};
+use deform_scene::sph::SphRegion;
+use deform_scene::{self as scene, Scene, Shape, SphSection};
 
 use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
 use crate::corrected_gradient::GradientOrder;

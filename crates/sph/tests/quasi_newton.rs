@@ -220,7 +220,7 @@ integrator = "newmark"
 nonlinear_solver = "quasi-newton"
 lbfgs_history = 4
 "#;
-    let scene = deform_core::scene::Scene::parse(text, "q.toml").unwrap();
+    let scene = deform_scene::Scene::parse(text, "q.toml").unwrap();
     let p = deform_sph::scene::params(&scene, scene.sph.as_ref().unwrap()).unwrap();
     assert_eq!(p.newton.method, NonlinearMethod::QuasiNewton);
     assert_eq!(p.newton.lbfgs_history, 4);

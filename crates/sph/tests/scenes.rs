@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
-use deform_core::scene::Scene;
 use deform_core::solver::Solver;
+use deform_scene::Scene;
 
 /// 1-based line and column (in characters) of the first `needle` in `text`.
 fn line_col(text: &str, needle: &str) -> (usize, usize) {
@@ -42,8 +42,8 @@ fn sph_scenes_build_and_step() {
         let mut s =
             deform_sph::scene::build(&scene, &registry).unwrap_or_else(|e| panic!("{name}: {e}"));
         let dt = match scene.simulation.dt {
-            deform_core::scene::TimeStep::Fixed(dt) => dt,
-            deform_core::scene::TimeStep::Auto => scene.simulation.cfl * s.stable_dt(),
+            deform_scene::TimeStep::Fixed(dt) => dt,
+            deform_scene::TimeStep::Auto => scene.simulation.cfl * s.stable_dt(),
         };
         let n = if name.starts_with("cantilever") { 1 } else { 3 };
         for _ in 0..n {

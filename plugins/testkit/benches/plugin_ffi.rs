@@ -11,6 +11,7 @@ use deform_core::material::{MaterialRegistry, Params};
 use deform_core::math::Mat3;
 use deform_core::plugin::MaterialPlugin;
 use deform_core::Material;
+use deform_scene::plugin::LoadPlugins;
 
 const N: usize = 100_000;
 

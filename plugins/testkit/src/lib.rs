@@ -94,5 +94,5 @@ pub fn cdylib_dir() -> &'static Path {
 
 /// Path of the cdylib of crate `krate` (built on first use).
 pub fn cdylib(krate: &str) -> PathBuf {
-    cdylib_dir().join(deform_core::plugin::plugin_file_name(krate))
+    cdylib_dir().join(deform_scene::plugin::plugin_file_name(krate))
 }

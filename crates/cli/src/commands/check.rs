@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 
 use deform_core::material::wave_speed;
-use deform_core::sampling::count_lattice_points;
-use deform_core::scene::{Motion, Precision, Scene, TimeStep};
+use deform_scene::sampling::count_lattice_points;
+use deform_scene::{Motion, Precision, Scene, TimeStep};
 
 use crate::{build, CliError};
 
@@ -323,7 +323,7 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
     }
     for c in &scene.colliders {
         let mesh = match &c.shape {
-            deform_core::scene::Shape::Mesh {
+            deform_scene::Shape::Mesh {
                 file, mesh, sdf, ..
             } => {
                 let d = sdf.dims();
@@ -361,7 +361,7 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             p.region.bounding_box().unwrap_or_default()
         );
     }
-    if scene.simulation.device == deform_core::scene::Device::Gpu {
+    if scene.simulation.device == deform_scene::Device::Gpu {
         gpu_report(&scene, particles)?;
     }
     if warnings.is_empty() {

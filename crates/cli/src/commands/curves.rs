@@ -23,6 +23,7 @@ use deform_core::material::{Material, MaterialRegistry, Params};
 use deform_materials::curves::{curve, Mode, PointFailure, StressMeasure, StretchRange};
 
 use crate::CliError;
+use deform_scene::plugin::LoadPlugins;
 
 /// One `--material` with the `--param`s and `--label` that follow it.
 #[derive(Clone, Debug, PartialEq)]

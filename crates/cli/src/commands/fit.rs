@@ -23,6 +23,7 @@ use deform_fit::{FitError, FitReport, Problem, Residual};
 use deform_materials::curves::{curve, StressMeasure};
 
 use crate::CliError;
+use deform_scene::plugin::LoadPlugins;
 
 /// Arguments of `deform fit`.
 #[derive(clap::Args, Debug)]

@@ -18,14 +18,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use deform_core::material::{MaterialRegistry, ParamSpec, ParamValue};
-use deform_core::output::{SeriesRow, SERIES_COLUMNS};
-use deform_core::scene::{Device, Scene, SolverKind, TimeStep};
 use deform_core::solver::{ProbeReading, Wrench};
 use deform_fit::simulator::{
     nelder_mead, parse_scene_param, read_target, residual, Evaluation, SceneParam, SearchOptions,
     SeriesResidual,
 };
 use deform_fit::FitError;
+use deform_scene::output::{SeriesRow, SERIES_COLUMNS};
+use deform_scene::{Device, Scene, SolverKind, TimeStep};
 
 use super::fit::FitArgs;
 use crate::{build, driver, CliError};

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use deform_core::output::{RunOutput, StopReason, Summary, ToolSurfaces};
-use deform_core::scene::{Device, Precision, Scene};
+use deform_scene::output::{RunOutput, StopReason, Summary, ToolSurfaces};
+use deform_scene::{Device, Precision, Scene};
 
 use crate::progress::Progress;
 use crate::{build, driver, CliError};
@@ -108,7 +108,7 @@ pub fn run(args: RunArgs) -> Result<(), CliError> {
         // writes: no temporary file or half a series line is left.
         let _ = ctrlc::set_handler(move || {
             if flag.swap(true, Ordering::SeqCst) {
-                deform_core::output::exit_between_writes(130);
+                deform_scene::output::exit_between_writes(130);
             }
         });
     }

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use deform_core::output::read::{read_pvd, read_vtu, Array, ReadError};
+use deform_scene::output::read::{read_pvd, read_vtu, Array, ReadError};
 
 use super::RenderError;
 

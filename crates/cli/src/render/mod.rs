@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use thiserror::Error;
 
-use deform_core::output::read::ReadError;
+use deform_scene::output::read::ReadError;
 
 pub use view::View;
 

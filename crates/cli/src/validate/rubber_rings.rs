@@ -15,7 +15,7 @@
 //! physical strains here, v/c ≈ 6 % at impact and t/2R ≈ 14 % in bending, keep pairs
 //! above ≈ 0.8 h, the instability pulls them far closer) and no numerical fracture
 //! (each ring stays one connected piece: the neighbour graph of its particles, links
-//! shorter than 1.75 h, keeps one component, `deform_core::stability`); and the
+//! shorter than 1.75 h, keeps one component, `crate::stability`); and the
 //! energy is bounded: KE + Ψ at the end within 15 % of the initial (an undamped
 //! elastic collision; MPM's transfers and the shared-grid impact dissipate a little).
 //!
@@ -33,8 +33,8 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use crate::stability::{connected_components, min_pair_distance};
 use deform_core::solver::{FrameData, Solver};
-use deform_core::stability::{connected_components, min_pair_distance};
 use deform_materials::elastic::neo_hookean::NeoHookean;
 use deform_mpm::{Body, MaterialGroup, MpmParams, MpmSolver, Volume, Wall};
 

@@ -1,6 +1,6 @@
 //! History-dependent stress updates: laws whose stress is not a function of the current
 //! deformation gradient alone but of the path that led there (an Abaqus UMAT with state
-//! variables, `plugin/umat.rs`).
+//! variables, `deform_scene::plugin::umat`).
 //!
 //! Such a law is still a [`Material`](super::Material) (its point-wise methods give the
 //! response *from its initial state*, which is what the CFL estimate and the conformance

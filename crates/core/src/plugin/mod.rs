@@ -7,16 +7,10 @@
 //! * [`export`]: the plugin side, the [`MaterialPlugin`] trait and the
 //!   [`export_material_plugin!`](crate::export_material_plugin) macro that generates the
 //!   panic-catching C shims.
-//! * [`host`]: the loader (libloading) and [`PluginMaterial`], the safe wrapper that
-//!   implements [`Material<f64>`](crate::Material) and `Material<f32>` with one FFI call
-//!   per batch, checks every result for NaN/∞ and names the plugin file in errors.
-//! * [`umat`]: the Abaqus UMAT bridge (`model = "umat"`): an existing Fortran user
-//!   material routine used as a law.
 //!
-//! `libloading` is an unconditional dependency of deform-core: it is small (only
-//! `cfg-if` on Unix), and the registry's [`MaterialRegistry::load_plugin`](crate::material::MaterialRegistry::load_plugin)
-//! and [`MaterialRegistry::resolve`](crate::material::MaterialRegistry::resolve) are
-//! then always there for the CLI and the scene loader.
+//! The host side (loading a library with libloading, the safe `PluginMaterial` wrapper,
+//! the Abaqus UMAT bridge) is `deform_scene::plugin`: a plugin crate compiles this crate
+//! alone.
 //!
 //! A new law in ~30 lines (a complete plugin crate's `src/lib.rs`; its `Cargo.toml` has
 //! `crate-type = ["rlib", "cdylib"]`, depends on `deform-core` and declares
@@ -85,11 +79,5 @@
 
 pub mod abi;
 pub mod export;
-pub mod host;
-pub mod umat;
 
 pub use export::{descriptor, entry, MaterialPlugin, OwnedDescriptor, StaticFactory};
-pub use host::{
-    find_plugin, plugin_file_name, plugin_search_path, PluginFactory, PluginLibrary,
-    PluginMaterial, PLUGIN_PATH_VAR,
-};

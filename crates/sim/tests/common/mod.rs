@@ -1,7 +1,7 @@
 //! Scenes shared by the deform-sim tests.
 #![allow(dead_code)]
 
-use deform_core::scene::Scene;
+use deform_scene::Scene;
 use deform_sim::Simulation;
 
 /// Builds a simulation from scene text.

@@ -63,11 +63,11 @@ use std::ffi::c_char;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
-use crate::material::{
+use deform_core::material::{
     HistoryLaw, Increment, Material, MaterialError, MaterialFactory, MaterialInfo,
     MaterialRegistry, ParamSpec, Params,
 };
-use crate::math::Mat3;
+use deform_core::math::Mat3;
 
 /// Name of the model users type (`model = "umat"`).
 pub const UMAT_MODEL: &str = "umat";

@@ -9,7 +9,7 @@
 //! Each particle's rest volume is the lattice cell volume h_x h_y h_z (dx³ divided by
 //! the particles per cell), its mass ρ times that.
 
-use crate::scene::{Body, Shape};
+use crate::{Body, Shape};
 
 /// The particles of one body.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -28,7 +28,7 @@
 
 use std::collections::HashMap;
 
-use crate::solver::{Diagnostics, FrameData, StepError};
+use deform_core::solver::{Diagnostics, FrameData, StepError};
 
 mod fracture_watch;
 pub use fracture_watch::{FractureWatch, Split, WatchedPieces};

@@ -26,8 +26,8 @@ pub use summary::{PaceSummary, StopReason, Summary};
 pub use tools::{tools_vtu_bytes, ToolFrame, ToolSurfaces};
 pub use vtu::{vtu_bytes, write_vtu};
 
-use crate::scene::Field;
-use crate::solver::FrameData;
+use crate::Field;
+use deform_core::solver::FrameData;
 
 /// An output file could not be written.
 #[derive(Debug, Error)]

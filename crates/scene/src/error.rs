@@ -4,8 +4,8 @@ use std::fmt;
 
 use thiserror::Error;
 
-use crate::collider::MeshError;
-use crate::material::MaterialError;
+use deform_core::collider::MeshError;
+use deform_core::material::MaterialError;
 
 /// A place in a scene file: `file:line:column`, both 1-based, column in characters.
 #[derive(Clone, Debug, PartialEq, Eq)]

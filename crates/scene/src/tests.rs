@@ -1,5 +1,5 @@
 use super::*;
-use crate::material::{MaterialError, MaterialInfo, ParamSpec, Params};
+use deform_core::material::{MaterialError, MaterialInfo, ParamSpec, Params};
 
 const GOOD: &str = r#"
 [simulation]
@@ -79,21 +79,21 @@ fn replace(text: &str, from: &str, to: &str) -> String {
 }
 
 /// A registry with one model `toy` taking a positive `stiffness`.
-fn toy_registry() -> crate::material::MaterialRegistry {
+fn toy_registry() -> deform_core::material::MaterialRegistry {
     struct Toy;
     impl Material<f64> for Toy {
-        fn energy_density(&self, _f: &crate::Mat3<f64>) -> f64 {
+        fn energy_density(&self, _f: &deform_core::Mat3<f64>) -> f64 {
             0.0
         }
-        fn first_piola(&self, _f: &crate::Mat3<f64>) -> crate::Mat3<f64> {
-            crate::Mat3::zeros()
+        fn first_piola(&self, _f: &deform_core::Mat3<f64>) -> deform_core::Mat3<f64> {
+            deform_core::Mat3::zeros()
         }
         fn first_piola_differential(
             &self,
-            _f: &crate::Mat3<f64>,
-            _d: &crate::Mat3<f64>,
-        ) -> crate::Mat3<f64> {
-            crate::Mat3::zeros()
+            _f: &deform_core::Mat3<f64>,
+            _d: &deform_core::Mat3<f64>,
+        ) -> deform_core::Mat3<f64> {
+            deform_core::Mat3::zeros()
         }
         fn p_wave_modulus(&self) -> f64 {
             1.0
@@ -119,8 +119,8 @@ fn toy_registry() -> crate::material::MaterialRegistry {
         params: vec![STIFF],
         origin: "test".into(),
     };
-    let mut r = crate::material::MaterialRegistry::new();
-    r.register(std::sync::Arc::new(crate::material::FnFactory::new(
+    let mut r = deform_core::material::MaterialRegistry::new();
+    r.register(std::sync::Arc::new(deform_core::material::FnFactory::new(
         info, make64, make32,
     )))
     .unwrap();
@@ -393,7 +393,7 @@ fn with_mesh_collider(collider: &str) -> String {
 
 /// A 0.4 × 0.05 × 0.4 m plate centred on its origin, as OBJ text.
 fn plate_obj() -> String {
-    let m = crate::collider::TriangleMesh::cuboid([0.2, 0.025, 0.2]);
+    let m = deform_core::collider::TriangleMesh::cuboid([0.2, 0.025, 0.2]);
     let mut s = String::from("# plate\n");
     for v in &m.vertices {
         s += &format!("v {} {} {}\n", v[0], v[1], v[2]);
@@ -425,7 +425,7 @@ fn mesh_collider_reads_obj_and_stl_relative_to_the_scene() {
     let dir = mesh_dir("good");
     std::fs::write(dir.join("meshes/plate.obj"), plate_obj()).unwrap();
     // The same plate in millimetres as binary STL.
-    let mm = crate::collider::TriangleMesh::cuboid([200.0, 25.0, 200.0]);
+    let mm = deform_core::collider::TriangleMesh::cuboid([200.0, 25.0, 200.0]);
     std::fs::write(dir.join("meshes/plate_mm.stl"), mm.to_binary_stl()).unwrap();
     let origin = dir.join("s.toml").display().to_string();
     let obj = with_mesh_collider(

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use super::raw::{self, RawDt, RawPpc, RawScale, ShapeFields, S, V3};
 use super::*;
-use crate::collider::sdf::MAX_SDF_NODES;
-use crate::collider::{MeshSdf, TriangleMesh};
+use deform_core::collider::sdf::MAX_SDF_NODES;
+use deform_core::collider::{MeshSdf, TriangleMesh};
 
 /// A mesh collider's signed distance field covers the mesh's bounding box padded by
 /// this many node spacings on every side.

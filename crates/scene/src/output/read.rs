@@ -288,8 +288,8 @@ pub fn read_vtu(path: &Path) -> Result<VtuData, ReadError> {
 mod tests {
     use super::*;
     use crate::output::{tools_vtu_bytes, vtu_bytes, PvdIndex, ToolFrame};
-    use crate::scene::Field;
-    use crate::solver::FrameData;
+    use crate::Field;
+    use deform_core::solver::FrameData;
 
     #[test]
     fn frames_and_tools_round_trip() {

@@ -10,7 +10,7 @@ use toml::Spanned;
 
 use super::sph::SphSection;
 use super::{Boundary, Device, Field, Kernel, Precision, SolverKind, ToolContact, Transfer, Wall};
-use crate::material::ParamValue;
+use deform_core::material::ParamValue;
 
 pub(crate) type S<T> = Spanned<T>;
 pub(crate) type V3 = Spanned<[f64; 3]>;

@@ -16,8 +16,8 @@ use std::fmt::Write;
 use nalgebra::Vector3;
 
 use super::vtu::data_array;
-use crate::collider::{Motion, TriangleMesh};
-use crate::scene::{ColliderSpec, Scene, Shape};
+use crate::{ColliderSpec, Scene, Shape};
+use deform_core::collider::{Motion, TriangleMesh};
 
 /// Segments around a sphere or cylinder.
 const SLICES: usize = 32;

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use super::base64::encode_into;
 use super::{write_atomic, OutputError};
-use crate::scene::Field;
-use crate::solver::FrameData;
+use crate::Field;
+use deform_core::solver::FrameData;
 
 /// Appends one inline binary `DataArray` element.
 pub(super) fn data_array(s: &mut String, ty: &str, name: &str, components: usize, bytes: &[u8]) {

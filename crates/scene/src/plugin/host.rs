@@ -12,15 +12,15 @@ use std::ffi::c_void;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 
-use super::abi::{
-    DescriptorHeader, EntryFn, ErrorBuffer, ParamSpecAbi, PluginDescriptor, Status, StrRef,
-    ABI_MINOR, ABI_VERSION, DESCRIPTOR_SIZE_V1_0, ENTRY_SYMBOL,
-};
-use crate::material::{
+use deform_core::material::{
     Material, MaterialError, MaterialFactory, MaterialInfo, MaterialRegistry, ParamSpec,
     ParamValue, Params, PlasticState,
 };
-use crate::math::{Mat3, Mat9, Real};
+use deform_core::math::{Mat3, Mat9, Real};
+use deform_core::plugin::abi::{
+    DescriptorHeader, EntryFn, ErrorBuffer, ParamSpecAbi, PluginDescriptor, Status, StrRef,
+    ABI_MINOR, ABI_VERSION, DESCRIPTOR_SIZE_V1_0, ENTRY_SYMBOL,
+};
 
 /// Environment variable listing directories (colon separated) searched for plugins of
 /// model names that are not registered.
@@ -471,7 +471,11 @@ impl PluginMaterial {
         Ok(m)
     }
 
-    fn scalar(&self, what: &str, f: super::abi::ScalarFn) -> Result<f64, MaterialError> {
+    fn scalar(
+        &self,
+        what: &str,
+        f: deform_core::plugin::abi::ScalarFn,
+    ) -> Result<f64, MaterialError> {
         let f = f.ok_or_else(|| self.lib.err(format!("no `{what}` entry point")))?;
         let mut eb = ErrBuf::new();
         let mut out = f64::NAN;
@@ -485,7 +489,7 @@ impl PluginMaterial {
         Ok(out)
     }
 
-    fn flag(&self, what: &str, f: super::abi::FlagFn) -> Result<bool, MaterialError> {
+    fn flag(&self, what: &str, f: deform_core::plugin::abi::FlagFn) -> Result<bool, MaterialError> {
         let f = f.ok_or_else(|| self.lib.err(format!("no `{what}` entry point")))?;
         let mut eb = ErrBuf::new();
         let mut out = 0u8;
@@ -949,14 +953,32 @@ pub fn find_plugin(name: &str, dirs: &[PathBuf]) -> Option<PathBuf> {
     dirs.iter().map(|d| d.join(&file)).find(|p| p.is_file())
 }
 
-impl MaterialRegistry {
+/// Plugin loading for the material registry (`deform_core::material::MaterialRegistry`
+/// knows no files; this crate's host adds them).
+pub trait LoadPlugins {
     /// Loads a plugin library and registers its model; returns the model name.
     ///
     /// Loading a file whose model is already registered from that same file is a no-op.
     /// A model registered by the statically linked copy of a plugin crate (origin
     /// `linked: crate …`) is replaced: the file the user names wins. A name taken by a
     /// built-in or by another loaded plugin is an error.
-    pub fn load_plugin(&mut self, path: impl AsRef<Path>) -> Result<String, MaterialError> {
+    fn load_plugin(&mut self, path: impl AsRef<Path>) -> Result<String, MaterialError>;
+
+    /// The factory of model `name`: a registered one, else a plugin found on
+    /// `DEFORM_PLUGIN_PATH` (loaded and registered). The error of an unknown name
+    /// lists the known models and the directories searched.
+    fn resolve(&mut self, name: &str) -> Result<Arc<dyn MaterialFactory>, MaterialError>;
+
+    /// [`Self::resolve`] with an explicit list of directories instead of the environment.
+    fn resolve_in(
+        &mut self,
+        name: &str,
+        dirs: &[PathBuf],
+    ) -> Result<Arc<dyn MaterialFactory>, MaterialError>;
+}
+
+impl LoadPlugins for MaterialRegistry {
+    fn load_plugin(&mut self, path: impl AsRef<Path>) -> Result<String, MaterialError> {
         let lib = PluginLibrary::load(path)?;
         let name = lib.info().name.clone();
         if let Ok(existing) = self.get(&name) {
@@ -964,7 +986,7 @@ impl MaterialRegistry {
             if origin == lib.path() {
                 return Ok(name);
             }
-            if origin.starts_with(super::export::LINKED_ORIGIN) {
+            if origin.starts_with(deform_core::plugin::export::LINKED_ORIGIN) {
                 self.remove(&name);
             }
         }
@@ -976,15 +998,11 @@ impl MaterialRegistry {
         Ok(name)
     }
 
-    /// The factory of model `name`: a registered one, else a plugin found on
-    /// `DEFORM_PLUGIN_PATH` (loaded and registered). The error of an unknown name
-    /// lists the known models and the directories searched.
-    pub fn resolve(&mut self, name: &str) -> Result<Arc<dyn MaterialFactory>, MaterialError> {
+    fn resolve(&mut self, name: &str) -> Result<Arc<dyn MaterialFactory>, MaterialError> {
         self.resolve_in(name, &plugin_search_path())
     }
 
-    /// [`Self::resolve`] with an explicit list of directories instead of the environment.
-    pub fn resolve_in(
+    fn resolve_in(
         &mut self,
         name: &str,
         dirs: &[PathBuf],
@@ -1029,8 +1047,8 @@ impl MaterialRegistry {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::ParamSpec;
-    use crate::plugin::{descriptor, MaterialPlugin};
+    use deform_core::material::ParamSpec;
+    use deform_core::plugin::{descriptor, MaterialPlugin};
 
     struct Toy;
     impl<T: Real> Material<T> for Toy {

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use crate::collider::{MeshSdf, TriangleMesh};
+use deform_core::collider::{MeshSdf, TriangleMesh};
 
 /// A solid shape in world coordinates, m.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,17 +1,25 @@
-//! Scene files: the TOML a user writes, deserialised and validated.
+//! # deform-scene: what a user writes and what a run writes
 //!
-//! [`Scene::parse`] reads the text (keeping every value's span), checks types, unknown
-//! keys, missing values and physical validity, and returns a [`Scene`] of plain typed
-//! settings, or a [`SceneError`] that points at `file:line:column` and says what was
-//! expected. Material parameters are checked by the material registry in
-//! [`Scene::resolve_materials`] (the registry lives in a crate above this one), with
-//! errors pointing at the offending parameter. Every key is documented in
-//! `docs/scenes.md`.
+//! The application layer between the user's files and the solvers, above
+//! `deform-core` (which holds only what a solver or a plugin needs):
 //!
-//! Solvers never see TOML: the MPM and SPH crates build themselves from a [`Scene`].
+//! * **scene files** (this module): the TOML a user writes, deserialised and validated.
+//!   [`Scene::parse`] reads the text (keeping every value's span), checks types, unknown
+//!   keys, missing values and physical validity, and returns a [`Scene`] of plain typed
+//!   settings, or a [`SceneError`] that points at `file:line:column` and says what was
+//!   expected. Material parameters are checked by the material registry in
+//!   [`Scene::resolve_materials`], with errors pointing at the offending parameter.
+//!   Every key is documented in `docs/scenes.md`. Solvers never see TOML: the MPM and
+//!   SPH crates build themselves from a [`Scene`];
+//! * [`sampling`]: particles from a body's shape;
+//! * [`plugin`]: the plugin host (loading libraries, the UMAT bridge);
+//! * [`output`]: `series.csv`, VTK frames, `summary.json`, written atomically.
 
 mod error;
+pub mod output;
+pub mod plugin;
 mod raw;
+pub mod sampling;
 mod shape;
 pub mod sph;
 mod validate;
@@ -25,7 +33,9 @@ pub use shape::Shape;
 pub use sph::SphSection;
 pub use validate::SDF_PADDING_NODES;
 
-use crate::material::{FactoryScalar, Material, MaterialRegistry, Params};
+use deform_core::material::{FactoryScalar, Material, MaterialRegistry, Params};
+
+use crate::plugin::LoadPlugins;
 
 /// Which solver runs the scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
@@ -304,8 +314,8 @@ impl MaterialSpec {
             .map_err(|error| self.locate(error))
     }
 
-    fn locate(&self, error: crate::material::MaterialError) -> SceneError {
-        use crate::material::MaterialError as E;
+    fn locate(&self, error: deform_core::material::MaterialError) -> SceneError {
+        use deform_core::material::MaterialError as E;
         let location = match &error {
             E::UnknownParameter { param, .. }
             | E::OutOfRange { param, .. }
@@ -433,11 +443,11 @@ pub struct ColliderSpec {
 }
 
 impl ColliderSpec {
-    /// The collider's kinematics for [`crate::collider`]: the pose is that of the
+    /// The collider's kinematics for [`deform_core::collider`]: the pose is that of the
     /// shape's reference point ([`Shape::reference_point`]), unrotated at t = 0;
     /// keyframe rotations (rotation vectors) become quaternions.
-    pub fn motion(&self) -> crate::collider::Motion {
-        use crate::collider::{Keyframe as K, Motion as M, Pose};
+    pub fn motion(&self) -> deform_core::collider::Motion {
+        use deform_core::collider::{Keyframe as K, Motion as M, Pose};
         let pose = Pose::at(self.shape.reference_point());
         match &self.motion {
             Motion::Static => M::Static { pose },
@@ -620,7 +630,7 @@ impl Scene {
                     let loaded = registry.load_plugin(path).map_err(|e| m.locate(e))?;
                     let want = m.model_name();
                     if want != loaded {
-                        return Err(m.locate(crate::material::MaterialError::Plugin {
+                        return Err(m.locate(deform_core::material::MaterialError::Plugin {
                             plugin: path.display().to_string(),
                             why: format!(
                                 "provides model `{loaded}`, not `{want}` (set model = \"{loaded}\")"

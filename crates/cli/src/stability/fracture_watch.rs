@@ -9,7 +9,7 @@
 //! Called at frame times only, it allocates there (a hash map per watched material), never
 //! inside a solver step.
 
-use crate::solver::FrameData;
+use deform_core::solver::FrameData;
 
 use super::connected_components;
 
