@@ -7,9 +7,9 @@
 mod common;
 
 use common::{body, neo_hookean};
-use deform_core::scene::Scene;
 use deform_core::solver::Solver;
 use deform_core::{Mat3, Vec3};
+use deform_scene::Scene;
 use deform_sph::*;
 
 fn rotation(axis: [f64; 3], angle: f64) -> Mat3<f64> {
