@@ -347,3 +347,85 @@ fn one_checkpoint_per_interval_when_the_time_lands_just_below_it() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The explicit SPH solver checkpoints too (`crates/sph/src/checkpoint.rs`): the 8-node
+/// bar resumed from its first checkpoint writes the rows of the run that never stopped,
+/// byte for byte; `--checkpoint-every` with an implicit SPH integrator is refused before
+/// anything runs.
+#[test]
+fn an_sph_run_resumes_byte_for_byte_and_an_implicit_one_is_refused() {
+    let dir = scratch("resume-sph");
+    let text = replace(
+        &scene_text("seed_bar_8.toml"),
+        "end_time = 0.5",
+        "end_time = 0.3",
+    );
+    std::fs::write(dir.join("bar.toml"), &text).unwrap();
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "bar.toml",
+            "--quiet",
+            "--out",
+            "full",
+            "--checkpoint-every",
+            "0.1",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let cks = checkpoints(&dir.join("full"));
+    assert_eq!(cks.len(), 3, "{cks:?}");
+    let ck = dir.join("full").join(&cks[0]);
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "bar.toml",
+            "--quiet",
+            "--out",
+            "resumed",
+            "--resume",
+            ck.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (full, resumed) = (
+        series_lines(&dir.join("full")),
+        series_lines(&dir.join("resumed")),
+    );
+    assert_eq!(full.len(), 3001, "header and 3000 steps");
+    // The resumed run's rows are those after the checkpoint (step 1000), equal to the
+    // full run's to the byte.
+    assert!(resumed.len() > 1000 && resumed.len() < full.len());
+    assert_eq!(resumed[0], full[0]);
+    let tail = &full[full.len() - (resumed.len() - 1)..];
+    assert!(tail == &resumed[1..], "the resumed rows differ");
+    assert!(resumed[1].starts_with("1001,"), "{}", resumed[1]);
+    // An implicit integrator: refused up front, exit 2, no output.
+    let implicit = replace(
+        &text,
+        "integrator = \"symplectic-euler\"",
+        "integrator = \"backward-euler\"",
+    );
+    std::fs::write(dir.join("implicit.toml"), implicit).unwrap();
+    let out = run_in(
+        &dir,
+        &[
+            "run",
+            "implicit.toml",
+            "--quiet",
+            "--out",
+            "implicit",
+            "--checkpoint-every",
+            "0.1",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("cannot write checkpoints (an implicit SPH integrator"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!dir.join("implicit/series.csv").exists());
+}

@@ -68,6 +68,18 @@ impl History {
         self.width
     }
 
+    /// Every row, back to back (`width` scalars per particle).
+    pub fn rows(&self) -> &[f64] {
+        &self.rows
+    }
+
+    /// Replaces every row (a restored checkpoint); `rows` has the length of
+    /// [`Self::rows`].
+    pub(crate) fn set_rows(&mut self, rows: Vec<f64>) {
+        debug_assert_eq!(rows.len(), self.rows.len());
+        self.rows = rows;
+    }
+
     /// The row of particle `i` under `law`.
     pub fn row(&self, law: &dyn HistoryLaw<f64>, i: usize) -> &[f64] {
         &self.rows[i * self.width..i * self.width + law.len()]

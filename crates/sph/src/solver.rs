@@ -824,6 +824,18 @@ impl Solver for SphSolver {
         self.x.len()
     }
 
+    fn step_count(&self) -> Option<u64> {
+        Some(self.stats.steps)
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) -> bool {
+        SphSolver::save_state(self, out)
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        SphSolver::restore_state(self, bytes)
+    }
+
     fn time(&self) -> f64 {
         self.time
     }

@@ -138,6 +138,17 @@ pub fn run_scene(args: RunArgs, interrupted: &AtomicBool) -> Result<Summary, Cli
                 "--checkpoint-every must be > 0 s, got {every}"
             )));
         }
+        // Refused before the run, not found out at the first checkpoint.
+        if !solver.save_state(&mut Vec::new()) {
+            return Err(CliError::input(format!(
+                "--checkpoint-every: this solver cannot write checkpoints ({}; the MPM \
+                 solver on the CPU and the explicit SPH integrator can)",
+                match scene.simulation.solver {
+                    deform_scene::SolverKind::Sph => "an implicit SPH integrator",
+                    deform_scene::SolverKind::Mpm => "the MPM solver on the GPU",
+                }
+            )));
+        }
     }
     if let Some(path) = &args.resume {
         let bytes =
