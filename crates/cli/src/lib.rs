@@ -8,6 +8,7 @@ pub mod build;
 pub mod commands;
 pub mod driver;
 mod error;
+pub mod front_error;
 pub mod progress;
 pub mod render;
 mod validate;

@@ -1,4 +1,5 @@
-//! `deform bench [--out DIR]`: error against wall time on the bar wave (resolution ×
+//! `deform bench --scene SCENE`: the run-time-vs-error front of a scene
+//! (`bench_scene`). `deform bench [--out DIR]`: error against wall time on the bar wave (resolution ×
 //! kernel × transfer × precision) with its Pareto front, the cheapest configuration
 //! reaching 1 % error, scaling (ns per particle-step against particle count on 1 and 2
 //! threads) and peak memory. Writes `benchmarks.md`, `bench.json`, `pareto.svg`,
@@ -44,6 +45,91 @@ pub struct BenchArgs {
     /// With `--device gpu`: timed steps per cube on the CPU f32 solver.
     #[arg(long, default_value_t = 100)]
     pub cpu_steps: usize,
+    /// Sweep this MPM scene instead (docs/benchmarks.md, "Robot scenes"): resolution ×
+    /// CFL × precision × transfer, each point's error against a reference run against
+    /// its real-time factor; writes front.md, front.csv, front.json, front.svg and
+    /// runs/ in --out.
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
+    /// With --scene: grid spacings dx, m, comma-separated (default: the scene's dx ×
+    /// 1, 4/3, 5/3, 2, 8/3).
+    #[arg(long, value_name = "M", value_delimiter = ',', num_args = 1.., allow_negative_numbers = true)]
+    pub dx: Vec<f64>,
+    /// With --scene: CFL numbers, comma-separated, each in (0, 1] (default 0.5,0.9).
+    #[arg(long, value_name = "CFL", value_delimiter = ',', num_args = 1.., allow_negative_numbers = true)]
+    pub cfl: Vec<f64>,
+    /// With --scene: precisions, comma-separated (default f64,f32).
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    pub precision: Vec<crate::commands::bench_scene::PrecisionArg>,
+    /// With --scene: transfers, comma-separated (default apic,flip).
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    pub transfer: Vec<crate::commands::bench_scene::TransferArg>,
+    /// With --scene: particles per cell and axis of every body (default: the scene's).
+    #[arg(long, value_name = "N")]
+    pub ppc: Option<u32>,
+    /// With --scene: the reference run's dx, m (default 2/3 of the finest swept dx).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub reference_dx: Option<f64>,
+    /// With --scene: the reference run's CFL number (it runs in f64).
+    #[arg(long, value_name = "CFL", default_value_t = 0.25)]
+    pub reference_cfl: f64,
+    /// With --scene: reuse this reference instead of running one: the --out folder of
+    /// an earlier sweep (its reference/), or any `deform run` output folder of the
+    /// scene (series.csv and summary.json).
+    #[arg(long, value_name = "DIR")]
+    pub reference: Option<PathBuf>,
+    /// With --scene: run every point (and the reference) to this time, s, instead of
+    /// the scene's end_time.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub end_time: Option<f64>,
+    /// With --scene: simulated seconds between frames of every run (default: the
+    /// scene's `[output] frame_every`); the frames' writing is part of the wall time.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub frame_every: Option<f64>,
+    /// With --scene: the error measure (docs/benchmarks.md, "Robot scenes").
+    #[arg(long, value_enum, default_value = "auto")]
+    pub measure: crate::commands::bench_scene::MeasureArg,
+    /// With --scene: the colliders whose force is compared, comma-separated (default:
+    /// every moving collider).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', num_args = 1..)]
+    pub tools: Vec<String>,
+    /// With --scene: worker threads of each run.
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub threads: usize,
+    /// With --scene: the error the best point must not exceed.
+    #[arg(long, value_name = "E", default_value_t = 0.1)]
+    pub target_error: f64,
+    /// With --scene: keep every run's frames (deleted after the run by default; the
+    /// timing includes writing them either way).
+    #[arg(long)]
+    pub keep_frames: bool,
+    /// With --scene: replace an earlier sweep in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl BenchArgs {
+    /// The flags of `--scene` that were given without it.
+    fn scene_flags_without_scene(&self) -> Option<&'static str> {
+        let given = [
+            (!self.dx.is_empty(), "--dx"),
+            (!self.cfl.is_empty(), "--cfl"),
+            (!self.precision.is_empty(), "--precision"),
+            (!self.transfer.is_empty(), "--transfer"),
+            (self.ppc.is_some(), "--ppc"),
+            (self.reference_dx.is_some(), "--reference-dx"),
+            (self.reference_cfl != 0.25, "--reference-cfl"),
+            (self.reference.is_some(), "--reference"),
+            (self.end_time.is_some(), "--end-time"),
+            (self.frame_every.is_some(), "--frame-every"),
+            (!self.tools.is_empty(), "--tools"),
+            (self.threads != 2, "--threads"),
+            (self.target_error != 0.1, "--target-error"),
+            (self.keep_frames, "--keep-frames"),
+            (self.force, "--force"),
+        ];
+        given.iter().find(|g| g.0).map(|g| g.1)
+    }
 }
 
 /// One sweep point.
@@ -60,6 +146,14 @@ struct SweepPoint {
 
 /// Runs the sweep and the scaling study, prints tables, writes the files.
 pub fn run(args: BenchArgs) -> Result<(), CliError> {
+    if let Some(scene) = &args.scene {
+        return crate::commands::bench_scene::run(&args, scene);
+    }
+    if let Some(flag) = args.scene_flags_without_scene() {
+        return Err(CliError::input(format!(
+            "{flag} belongs to the scene sweep: give --scene SCENE too"
+        )));
+    }
     if args.device == Some(crate::commands::run::DeviceArg::Gpu) {
         return crate::validate::gpu_bench::run(&args.out, args.gpu_steps, args.cpu_steps);
     }

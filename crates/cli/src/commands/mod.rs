@@ -1,6 +1,7 @@
 //! One file per subcommand.
 
 pub mod bench;
+pub mod bench_scene;
 pub mod check;
 pub mod curves;
 pub mod fit;
