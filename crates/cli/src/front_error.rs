@@ -140,7 +140,7 @@ fn times(s: &Series, what: &str) -> Result<Vec<f64>, String> {
     if t.is_empty() {
         return Err(format!("{what}: the series has no rows"));
     }
-    if t.windows(2).any(|w| !(w[1] > w[0])) || t.iter().any(|x| !x.is_finite()) {
+    if t.windows(2).any(|w| w[1] <= w[0]) || t.iter().any(|x| !x.is_finite()) {
         return Err(format!("{what}: the series' times do not increase"));
     }
     Ok(t)
@@ -233,7 +233,7 @@ pub fn error(measure: &Measure, reference: &Series, run: &Series) -> Result<Erro
         }
     }
     let rms = (sum / count.max(1) as f64).sqrt();
-    if !(peak > 0.0) {
+    if peak <= 0.0 || peak.is_nan() {
         return Err("the reference's force is zero in the whole window: nothing to compare".into());
     }
     Ok(ErrorReport {

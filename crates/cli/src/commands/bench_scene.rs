@@ -435,11 +435,7 @@ pub fn run(args: &BenchArgs, scene_path: &Path) -> Result<(), CliError> {
     // The sweep's values (defaults: docs/benchmarks.md).
     let round = |x: f64| (x * 1e5).round() / 1e5;
     let dxs = if args.dx.is_empty() {
-        dedup(
-            &[1.0, 4.0 / 3.0, 5.0 / 3.0, 2.0, 8.0 / 3.0]
-                .map(|f| round(mpm.dx * f))
-                .to_vec(),
-        )
+        dedup(&[1.0, 4.0 / 3.0, 5.0 / 3.0, 2.0, 8.0 / 3.0].map(|f| round(mpm.dx * f)))
     } else {
         dedup(&args.dx)
     };
@@ -608,7 +604,7 @@ pub fn run(args: &BenchArgs, scene_path: &Path) -> Result<(), CliError> {
     let (ref_summary, ref_series) =
         read_run(&ref_dir).map_err(|e| CliError::input(format!("--reference: {e}")))?;
     let ref_time = num(&ref_summary, "simulated_time");
-    if !(ref_time >= end_time * (1.0 - 1e-9)) {
+    if ref_time.is_nan() || ref_time < end_time * (1.0 - 1e-9) {
         return Err(CliError::input(format!(
             "--reference {}: the reference reaches t = {ref_time} s, the sweep runs to {end_time} s",
             ref_dir.display()
