@@ -140,10 +140,24 @@ fn set(table: &mut toml::Table, section: &str, key: &str, value: toml::Value) {
 }
 
 /// The scene text of `v` from the base scene's TOML.
-fn variant_text(base: &toml::Table, v: &Variant, args: &BenchArgs, origin: &str) -> String {
+fn variant_text(
+    base: &toml::Table,
+    v: &Variant,
+    args: &BenchArgs,
+    origin: &str,
+    wall_thickness: f64,
+) -> String {
     let (end_time, ppc) = (args.end_time, args.ppc);
     let mut t = base.clone();
     set(&mut t, "mpm", "dx", toml::Value::Float(v.dx));
+    // The domain walls keep the scene's thickness in metres (its default is 3 dx of the
+    // scene's dx): 3 dx of a coarser grid would reach into bodies near a wall.
+    set(
+        &mut t,
+        "mpm",
+        "wall_thickness",
+        toml::Value::Float(wall_thickness),
+    );
     set(&mut t, "simulation", "cfl", toml::Value::Float(v.cfl));
     set(
         &mut t,
@@ -506,7 +520,7 @@ pub fn run(args: &BenchArgs, scene_path: &Path) -> Result<(), CliError> {
     // makes the scene invalid is an input error, located at the flag.
     let mut texts = Vec::new();
     for v in &variants {
-        let t = variant_text(&base, v, args, &origin);
+        let t = variant_text(&base, v, args, &origin, mpm.wall_thickness);
         let vname = format!("{origin} [{}]", v.label());
         check_variant(&t, &vname).map_err(|e| {
             CliError::input(format!(
@@ -519,7 +533,7 @@ pub fn run(args: &BenchArgs, scene_path: &Path) -> Result<(), CliError> {
         })?;
         texts.push(t);
     }
-    let ref_text = variant_text(&base, &reference_variant, args, &origin);
+    let ref_text = variant_text(&base, &reference_variant, args, &origin, mpm.wall_thickness);
     let ref_scene = check_variant(&ref_text, &format!("{origin} [reference]")).map_err(|e| {
         CliError::input(format!(
             "--reference-dx {ref_dx} --reference-cfl {}: {e}",
