@@ -33,7 +33,8 @@ pub struct Params {
     pub n_materials: u32,
     pub n_colliders: u32,
     pub row: u32,
-    pub pad: u32,
+    /// 0: grid tool contact; 1: the particle tool contact (`shaders/contact.wgsl`).
+    pub tool_contact: u32,
 }
 
 /// `Collider` of common.wgsl: one collider's pose and motion at the end of a step.
@@ -75,7 +76,9 @@ pub struct GpuMaterial {
     pub c0: f32,
     pub yield_stress: f32,
     pub hardening: f32,
-    pub pad2: [f32; 2],
+    /// κ M of the particle tool contact (Pa), `MpmSolver::contact_stiffness`.
+    pub contact_k: f32,
+    pub pad2: f32,
 }
 
 /// Bytes of GPU storage per particle: x+m, v+V⁰, C, F, material, key, sorted index,
@@ -83,6 +86,8 @@ pub struct GpuMaterial {
 pub const BYTES_PER_PARTICLE: u64 = 16 + 16 + 48 + 48 + 4 + 4 + 4 + 64;
 /// Bytes per grid node (= bin): count, start, velocity+mass, plus 16 per collider.
 pub const BYTES_PER_NODE: u64 = 4 + 4 + 16;
+/// Bytes per particle of the particle tool contact's record (`shaders/contact.wgsl`).
+pub const BYTES_PER_TOUCH: u64 = 32;
 
 /// The sizes of a scene on the GPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,20 +98,38 @@ pub struct Footprint {
     pub nodes: u64,
     /// Colliders.
     pub colliders: u64,
+    /// Whether the particle tool contact runs (one touch record per particle).
+    pub particle_contact: bool,
 }
 
 impl Footprint {
     /// Total bytes of the solver's buffers.
     pub fn total_bytes(&self) -> u64 {
-        self.particles * (BYTES_PER_PARTICLE + 32 * self.colliders)
+        self.particles * (BYTES_PER_PARTICLE + 32 * self.colliders + self.touch_bytes())
             + self.nodes * (BYTES_PER_NODE + 16 * self.colliders)
             + 4096
+    }
+
+    /// Bytes per particle of the touch records.
+    fn touch_bytes(&self) -> u64 {
+        if self.particle_contact {
+            BYTES_PER_TOUCH
+        } else {
+            0
+        }
+    }
+
+    /// The `impulse` buffer: per node and collider m Δv, per particle and collider the
+    /// particle impulses and their moments, then the touch records.
+    pub(crate) fn impulse_bytes(&self) -> u64 {
+        (self.nodes * 16 + self.particles * 32) * self.colliders
+            + self.particles * self.touch_bytes()
     }
 
     /// The largest single buffer, bytes (what `maxStorageBufferBindingSize` bounds).
     pub fn largest_buffer(&self) -> u64 {
         (self.particles * 64)
-            .max((self.nodes * 16 + self.particles * 32) * self.colliders.max(1))
+            .max(self.impulse_bytes())
             .max(self.nodes * 16)
     }
 }

@@ -9,9 +9,13 @@
 //! begin      refuse dt > dx / (c + |v|max) of the state before       control.wgsl
 //! bin        count particles per stencil base (integer atomics), scan,   bin.wgsl
 //!            place, sort each bin's list by particle index
+//! contact    tool_contact = "particle": per particle, the normal       contact.wgsl
+//!            impulse of each collider it touches and its touch record
 //! stress     τ = P Fᵀ per particle; A = m C − dt V⁰ D⁻¹ τ                stress.wgsl
 //! p2g+grid   per node: gather the 27 bins in a fixed order → m, m v;  p2g_grid.wgsl
 //!            v = m v / m + dt g; walls; colliders (m Δv kept per node)  colliders.wgsl
+//!            or, with the particle contact, the gathered normal impulses'
+//!            Coulomb friction
 //! g2p        per particle: v, C, F ← (I + dt C) F, x; checks; |v|max   g2p.wgsl
 //!            and the wave speed c² under integer atomicMax
 //! finish     record a failure or the step's maxima                       control.wgsl

@@ -12,6 +12,7 @@ const P2G_GRID: &str = include_str!("shaders/p2g_grid.wgsl");
 const G2P: &str = include_str!("shaders/g2p.wgsl");
 const WRENCH: &str = include_str!("shaders/wrench.wgsl");
 const VON_MISES: &str = include_str!("shaders/von_mises.wgsl");
+const CONTACT: &str = include_str!("shaders/contact.wgsl");
 
 /// Every pipeline of a step, in dispatch order, plus the wrench reduction.
 pub(crate) struct Pipelines {
@@ -26,6 +27,8 @@ pub(crate) struct Pipelines {
     pub scan_add: wgpu::ComputePipeline,
     pub place: wgpu::ComputePipeline,
     pub sort_bins: wgpu::ComputePipeline,
+    /// The particle tool contact's normal pass (dispatched only in that mode).
+    pub contact: wgpu::ComputePipeline,
     pub stress: wgpu::ComputePipeline,
     pub p2g_grid: wgpu::ComputePipeline,
     pub g2p: wgpu::ComputePipeline,
@@ -87,6 +90,7 @@ impl Pipelines {
         let bin = module("bin", &[BIN]);
         let control = module("control", &[CONTROL]);
         let stress = module("stress", &[POLAR, STRESS]);
+        let contact = module("contact", &[COLLIDERS, CONTACT]);
         let p2g = module("p2g_grid", &[COLLIDERS, P2G_GRID]);
         let g2p = module("g2p", &[POLAR, COLLIDERS, VON_MISES, G2P]);
         let wrench = module("wrench", &[WRENCH]);
@@ -111,6 +115,7 @@ impl Pipelines {
             scan_add: pipe(&bin, "scan_add"),
             place: pipe(&bin, "place"),
             sort_bins: pipe(&bin, "sort_bins"),
+            contact: pipe(&contact, "contact"),
             stress: pipe(&stress, "stress"),
             p2g_grid: pipe(&p2g, "p2g_grid"),
             g2p: pipe(&g2p, "g2p"),

@@ -4,8 +4,7 @@
 
 use deform_core::material::{lame_from_params, MaterialRegistry};
 use deform_core::scene::{
-    Kernel, MaterialSource, Precision, Scene, Shape as SceneShape, SolverKind, ToolContact,
-    Transfer,
+    Kernel, MaterialSource, Precision, Scene, Shape as SceneShape, SolverKind, Transfer,
 };
 use deform_materials::plastic::{von_mises, PLASTICITY};
 
@@ -137,13 +136,6 @@ pub fn check_scene(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
             "only the quadratic kernel runs on the GPU",
         ));
     }
-    if m.tool_contact != ToolContact::Grid {
-        return Err(unsupported(
-            file,
-            "mpm.tool_contact",
-            "the particle tool contact has no GPU kernel yet (the GPU runs tool_contact = \"grid\")",
-        ));
-    }
     if m.transfer != Transfer::Apic {
         return Err(unsupported(
             file,
@@ -195,5 +187,6 @@ pub fn footprint(scene: &Scene, particles: u64) -> Result<Footprint, GpuError> {
         particles,
         nodes: side * side * side,
         colliders: scene.colliders.len() as u64,
+        particle_contact: p.tool_contact == deform_mpm::ToolContact::Particle,
     })
 }

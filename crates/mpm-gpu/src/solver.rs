@@ -11,10 +11,10 @@
 use std::cell::RefCell;
 use std::num::NonZeroU64;
 
-use deform_core::collider::{Collider, Shape};
+use deform_core::collider::{Collider, ColliderState, Shape};
 use deform_core::solver::{Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench};
 use deform_core::Mat3;
-use deform_mpm::{MaterialGroup, MpmParams, MpmSolver, Wall};
+use deform_mpm::{MaterialGroup, MpmParams, MpmSolver, ToolContact, Wall};
 
 use crate::adapter::GpuContext;
 use crate::error::GpuError;
@@ -66,7 +66,8 @@ struct HostState {
     bytes: Vec<u8>,
     wrenches: Vec<Wrench>,
     wrench_steps: Option<u64>,
-    /// Collider positions of the last flushed step (the torque reference points).
+    /// The colliders' torque reference points (`ColliderState::reference`: the pose
+    /// position plus the rotated `reference_point`) at the end of the last step, m.
     references: Vec<[f64; 3]>,
     /// dt of the last step, s.
     last_dt: f64,
@@ -84,6 +85,8 @@ pub struct GpuMpmSolver {
     n: u32,
     n_bins: u32,
     n_colliders: usize,
+    /// `tool_contact = "particle"`: the normal pass of `shaders/contact.wgsl` runs.
+    particle_contact: bool,
     stride: u32,
     params: MpmParams,
     materials: Vec<MaterialGroup<f32>>,
@@ -131,10 +134,12 @@ impl GpuMpmSolver {
         let side3 = [side; 3];
         let n_bins = side3.iter().map(|&s| s as u64).product::<u64>();
         let colliders = cpu.colliders().to_vec();
+        let particle_contact = p.tool_contact == ToolContact::Particle;
         let footprint = Footprint {
             particles: n as u64,
             nodes: n_bins,
             colliders: colliders.len() as u64,
+            particle_contact,
         };
         if n_bins > u32::MAX as u64 / 2 || n > u32::MAX as usize / 8 {
             return Err(GpuError::TooLarge {
@@ -186,7 +191,8 @@ impl GpuMpmSolver {
         let gpu_mats: Vec<GpuMaterial> = materials
             .iter()
             .zip(laws)
-            .map(|(g, law)| match *law {
+            .zip(cpu.contact_stiffness())
+            .map(|((g, law), &contact_k)| match *law {
                 GpuLaw::FixedCorotated {
                     mu,
                     lambda,
@@ -202,7 +208,8 @@ impl GpuMpmSolver {
                     c0: ((lambda + 2.0 * mu) / g.density).sqrt() as f32,
                     yield_stress: von_mises.map_or(0.0, |v| v.0 as f32),
                     hardening: von_mises.map_or(0.0, |v| v.1 as f32),
-                    pad2: [0.0; 2],
+                    contact_k: contact_k as f32,
+                    pad2: 0.0,
                 },
             })
             .collect();
@@ -231,7 +238,7 @@ impl GpuMpmSolver {
             n_materials: materials.len() as u32,
             n_colliders: colliders.len() as u32,
             row: 0,
-            pad: 0,
+            tool_contact: particle_contact as u32,
         };
         let stride = (std::mem::size_of::<StepIn>() as u32).next_multiple_of(ctx.uniform_align);
         use wgpu::util::DeviceExt;
@@ -307,7 +314,7 @@ impl GpuMpmSolver {
         let nc = colliders.len() as u64;
         let impulse = zeroed(
             "impulse",
-            (16 * n_bins + 32 * n as u64) * nc,
+            footprint.impulse_bytes(),
             wgpu::BufferUsages::STORAGE,
         );
         let n_wrench_blocks = (n_bins as u32).max(n as u32).div_ceil(WG_SCAN);
@@ -462,6 +469,7 @@ impl GpuMpmSolver {
             n: n as u32,
             n_bins: n_bins as u32,
             n_colliders: nc,
+            particle_contact,
             stride,
             params: p,
             materials,
@@ -491,8 +499,7 @@ impl GpuMpmSolver {
         self.host.borrow().c2.sqrt()
     }
 
-    fn collider_in(&self, c: &Collider, t: f64) -> GpuCollider {
-        let s = c.state(t);
+    fn collider_in(&self, c: &Collider, s: &ColliderState) -> GpuCollider {
         let r = s.pose.orientation.to_rotation_matrix();
         let r = r.matrix();
         let v4 = |v: [f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32, 0.0];
@@ -581,6 +588,9 @@ impl GpuMpmSolver {
                 run(&pp.scan_add, sg);
                 run(&pp.place, pg);
                 run(&pp.sort_bins, ng);
+                if self.particle_contact {
+                    run(&pp.contact, pg);
+                }
                 run(&pp.stress, pg);
                 run(&pp.p2g_grid, ng);
                 run(&pp.g2p, pg);
@@ -609,15 +619,6 @@ impl GpuMpmSolver {
         h.vmax = f32::from_bits(red[4]) as f64;
         h.c2 = f32::from_bits(red[5]) as f64;
         let t_end = *h.pending_time.last().unwrap_or(&h.flushed_time);
-        // Pose references for the wrench torque: the last step's collider positions.
-        for (ci, c) in h.pending[k - 1]
-            .colliders
-            .iter()
-            .take(self.n_colliders)
-            .enumerate()
-        {
-            h.references[ci] = [c.position[0], c.position[1], c.position[2]].map(|q| q as f64);
-        }
         if red[8] != NONE && h.failed.is_none() {
             let at = red[8] as u64;
             let idx = (at - before) as usize;
@@ -874,11 +875,13 @@ impl Solver for GpuMpmSolver {
             dt: dt as f32,
             ..StepIn::default()
         };
-        for (ci, c) in self.colliders.iter().enumerate().take(MAX_COLLIDERS) {
-            s.colliders[ci] = self.collider_in(c, t_end);
-        }
         let full = {
             let mut h = self.host.borrow_mut();
+            for (ci, c) in self.colliders.iter().enumerate().take(MAX_COLLIDERS) {
+                let state = c.state(t_end);
+                s.colliders[ci] = self.collider_in(c, &state);
+                h.references[ci] = state.reference.into();
+            }
             h.pending.push(s);
             h.pending_time.push(t_end);
             h.last_dt = dt;

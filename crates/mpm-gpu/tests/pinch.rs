@@ -1,7 +1,8 @@
-//! `gripper_pinch_dough` (fixed corotated + von Mises dough, two keyframed sticky fingers
-//! with the particle push-out, a frictional table): the grip force on the left finger,
-//! step by step, on the GPU and on the CPU f32 solver at the same fixed dt, within 2 %
-//! RMS over closing, holding and lifting, relative to the peak grip.
+//! `gripper_pinch_dough` as shipped (fixed corotated + von Mises dough, two keyframed
+//! `separate` fingers with the particle tool contact and push-out, a frictional table):
+//! the grip force on the left finger, step by step, on the GPU and on the CPU f32 solver
+//! at the same fixed dt, within 2 % RMS over closing, holding and lifting, relative to
+//! the peak grip.
 
 use deform_core::scene::Scene;
 use deform_core::solver::{Solver, Wrench};
@@ -26,9 +27,8 @@ fn pinch_grip_force_trace_matches_the_cpu_f32_solver() {
         eprintln!("skipping the GPU test: {e}");
         return;
     }
-    // The GPU runs the grid tool contact (the particle contact has no kernel yet).
-    let text = PINCH.replace("tool_contact = \"particle\"", "tool_contact = \"grid\"");
-    let scene = Scene::parse(&text, "gripper_pinch_dough.toml").unwrap();
+    // As shipped: the particle tool contact (`shaders/contact.wgsl`).
+    let scene = Scene::parse(PINCH, "gripper_pinch_dough.toml").unwrap();
     let registry = deform_materials::registry();
     let mut g = deform_mpm_gpu::scene::build(&scene, &registry).expect("gpu");
     let mut c = deform_mpm::scene::build_typed::<f32>(&scene, &registry).expect("cpu");

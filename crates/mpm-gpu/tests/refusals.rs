@@ -58,9 +58,8 @@ fn a_law_without_gpu_kernel_is_refused_by_name() {
 
 #[test]
 fn a_plastic_return_without_gpu_kernel_is_refused() {
-    let shipped = include_str!("../../../scenes/gripper_pinch_dough.toml");
-    let pinch = shipped.replace("tool_contact = \"particle\"", "tool_contact = \"grid\"");
-    let scene = Scene::parse(&pinch, "pinch.toml").unwrap();
+    let pinch = include_str!("../../../scenes/gripper_pinch_dough.toml");
+    let scene = Scene::parse(pinch, "pinch.toml").unwrap();
     assert!(
         deform_mpm_gpu::scene::check_scene(&scene).is_ok(),
         "von Mises runs on the GPU"
@@ -74,14 +73,15 @@ fn a_plastic_return_without_gpu_kernel_is_refused() {
     assert!(e.starts_with("scene.toml:"), "{e}");
 }
 
+/// The particle tool contact runs on the GPU (`shaders/contact.wgsl`): the shipped
+/// robot scene, which uses it, is accepted as written.
 #[test]
-fn the_particle_tool_contact_is_refused() {
+fn the_shipped_pinch_with_the_particle_tool_contact_is_accepted() {
     let shipped = include_str!("../../../scenes/gripper_pinch_dough.toml");
-    let e = refusal(shipped);
-    assert!(
-        e.contains("`mpm.tool_contact`") && e.contains("no GPU kernel"),
-        "{e}"
-    );
+    assert!(shipped.contains("tool_contact = \"particle\""));
+    let scene = Scene::parse(shipped, "gripper_pinch_dough.toml").unwrap();
+    let laws = deform_mpm_gpu::scene::check_scene(&scene);
+    assert!(laws.is_ok(), "{:?}", laws.err().map(|e| e.to_string()));
 }
 
 #[test]

@@ -457,6 +457,12 @@ impl<T: Real> MpmSolver<T> {
         self.probes.iter().map(|p| p.ids.len()).collect()
     }
 
+    /// The contact spring of the particle tool contact per material, κ M (Pa; M = ρ c₀²
+    /// the P-wave modulus, 0 for a material no particle uses): `particle_contact.rs`.
+    pub fn contact_stiffness(&self) -> &[f64] {
+        &self.contact_stiffness
+    }
+
     /// The colliders, in the order given.
     pub fn colliders(&self) -> &[Collider] {
         &self.colliders

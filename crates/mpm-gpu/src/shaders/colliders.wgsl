@@ -111,16 +111,24 @@ fn world_sdf(c: Collider, x: vec3f) -> Sdf {
     return Sdf(s.phi, vec3f(dot(c.rot0.xyz, s.n), dot(c.rot1.xyz, s.n), dot(c.rot2.xyz, s.n)));
 }
 
+// With the particle tool contact (`contact.wgsl`) the slots already hold the step's
+// normal impulse, the push-out adds to them, and it moves only particles deeper than a
+// quarter cell (the contact's safety net, as `solver.rs` of the CPU).
 fn push_out(ci: u32, x_in: vec3f, v_in: vec3f, m: f32, p: u32) -> Pushed {
     let c = S.colliders[ci];
-    let slot = P.n_bins * P.n_colliders + 2u * (p * P.n_colliders + ci);
-    impulse[slot] = vec4f(0.0);
-    impulse[slot + 1u] = vec4f(0.0);
+    let slot = particle_slot(p, ci);
+    var depth = 0.0;
+    if P.tool_contact == 0u {
+        impulse[slot] = vec4f(0.0);
+        impulse[slot + 1u] = vec4f(0.0);
+    } else {
+        depth = 0.25 * P.dx;
+    }
     if c.moving == 0u {
         return Pushed(x_in, v_in);
     }
     var s = world_sdf(c, x_in);
-    if !(s.phi < 0.0) {
+    if !(s.phi < -depth) {
         return Pushed(x_in, v_in);
     }
     let contact_normal = s.n;
@@ -134,7 +142,7 @@ fn push_out(ci: u32, x_in: vec3f, v_in: vec3f, m: f32, p: u32) -> Pushed {
     let vc = c.lin.xyz + cross(c.ang.xyz, x - c.position.xyz);
     let vn = project_velocity(c.boundary, c.friction, v_in, vc, contact_normal);
     let f = (vn - v_in) * m;
-    impulse[slot] = vec4f(f, 0.0);
-    impulse[slot + 1u] = vec4f(cross(x, f), 0.0);
+    impulse[slot] = impulse[slot] + vec4f(f, 0.0);
+    impulse[slot + 1u] = impulse[slot + 1u] + vec4f(cross(x, f), 0.0);
     return Pushed(x, vn);
 }

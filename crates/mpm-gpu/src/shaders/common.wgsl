@@ -9,7 +9,9 @@ struct Params {
     cells: vec3i, wall_t: i32,
     // Grid side G (nodes and bins per axis), particles, bins G³, wall kind.
     side: u32, n_particles: u32, n_bins: u32, wall_kind: u32,
-    n_materials: u32, n_colliders: u32, row: u32, _pad: u32,
+    // tool_contact 0: grid projection of the colliders; 1: the particle tool contact
+    // (`contact.wgsl`).
+    n_materials: u32, n_colliders: u32, row: u32, tool_contact: u32,
 }
 
 // Per-step inputs, one 256-byte-aligned slot per step of a submission.
@@ -33,10 +35,11 @@ struct StepIn {
 
 struct Mat {
     // kind 0: fixed corotated; plastic 0: none, 1: von Mises. Lamé parameters, density,
-    // rest wave speed, yield stress and hardening modulus.
+    // rest wave speed, yield stress and hardening modulus, and κ M, the contact spring
+    // of the particle tool contact per unit particle size (Pa).
     kind: u32, invertible: u32, plastic: u32, _q: u32,
     mu: f32, lambda: f32, rho: f32, c0: f32,
-    yield_stress: f32, hardening: f32, _r: f32, _s: f32,
+    yield_stress: f32, hardening: f32, contact_k: f32, _s: f32,
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -68,8 +71,20 @@ fn load_box() -> Box {
     return Box(lo, dims, atomicLoad(&red[24]));
 }
 // Per node and collider: the momentum change m Δv (xyz), for the wrench reduction.
-// After them, per particle and collider: the push-out's m Δv and x × m Δv.
+// After them, per particle and collider: the particle's impulses m Δv and x × m Δv
+// (the contact's normal impulse and the push-out). With the particle tool contact, then
+// per particle its touch record (`contact.wgsl`).
 @group(0) @binding(16) var<storage, read_write> impulse: array<vec4f>;
+
+// The first of particle p's two impulse slots for collider ci.
+fn particle_slot(p: u32, ci: u32) -> u32 {
+    return P.n_bins * P.n_colliders + 2u * (p * P.n_colliders + ci);
+}
+
+// The first of particle p's two touch slots: (n, J), (collider or −1, 0, 0, 0).
+fn touch_slot(p: u32) -> u32 {
+    return P.n_bins * P.n_colliders + 2u * P.n_particles * P.n_colliders + 2u * p;
+}
 
 const WG: u32 = 128u;
 

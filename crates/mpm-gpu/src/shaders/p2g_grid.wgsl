@@ -4,7 +4,8 @@
 // sums are formed in the same order on every run: no float atomics.
 //
 //   m_i = Σ w_ip m_p,  (m v)_i = Σ w_ip ((m v)_p + A_p (x_i − x_p))
-//   v_i = (m v)_i / m_i + dt g, then the domain walls (grid_update.rs) and colliders.
+//   v_i = (m v)_i / m_i + dt g, then the domain walls (grid_update.rs) and colliders:
+// their projection (grid tool contact) or the friction of the particle tool contact.
 
 fn apply_walls(v_in: vec3f, gi: vec3i) -> vec3f {
     var v = v_in;
@@ -37,6 +38,31 @@ fn apply_walls(v_in: vec3f, gi: vec3i) -> vec3f {
     return v;
 }
 
+// The particle tool contact, step 2 (particle_contact.rs, `node_friction`): at a node
+// with the normal impulse J = Σ w J n, the velocity relative to collider ci loses its
+// tangential part v_t if m |v_t| ≤ μ |J| (stick), else μ |J| / m of it (slip); sticky
+// colliders stick without bound. Returns Δv. The colliders give the nodes no velocity
+// projection in this mode (contact.wgsl has the normal part).
+fn node_friction(ci: u32, j: vec3f, x: vec3f, m: f32, v: vec3f) -> vec3f {
+    let jn = length(j);
+    if !(jn > 0.0) {
+        return vec3f(0.0);
+    }
+    let c = S.colliders[ci];
+    let n = j / jn;
+    let vr = v - (c.lin.xyz + cross(c.ang.xyz, x - c.position.xyz));
+    let vt = vr - n * dot(vr, n);
+    let vt_norm = length(vt);
+    if vt_norm == 0.0 {
+        return vec3f(0.0);
+    }
+    var scale = 1.0;
+    if c.boundary != 0u {
+        scale = min(c.friction * jn / (m * vt_norm), 1.0);
+    }
+    return -vt * scale;
+}
+
 @compute @workgroup_size(128)
 fn p2g_grid(@builtin(global_invocation_id) gid: vec3u, @builtin(num_workgroups) nwg: vec3u) {
     let k = flat_id(gid, nwg);
@@ -47,6 +73,11 @@ fn p2g_grid(@builtin(global_invocation_id) gid: vec3u, @builtin(num_workgroups) 
     let c = local_coords(bx, k);
     var m = 0.0;
     var mv = vec3f(0.0);
+    // Particle tool contact: the node's share of the normal impulses, Σ w J n, and the
+    // collider of its largest share w J (the first in gather order on a tie).
+    var nj = vec3f(0.0);
+    var nbest = 0.0;
+    var nci = 0u;
     for (var o0 = 0; o0 < 3; o0 = o0 + 1) {
         for (var o1 = 0; o1 < 3; o1 = o1 + 1) {
             for (var o2 = 0; o2 < 3; o2 = o2 + 1) {
@@ -71,6 +102,19 @@ fn p2g_grid(@builtin(global_invocation_id) gid: vec3u, @builtin(num_workgroups) 
                     let a2 = rec[4u * p + 3u];
                     m = m + w * r0.w;
                     mv = mv + w * (vec3f(a0.w, a1.w, a2.w) + vec3f(dot(a0.xyz, dv), dot(a1.xyz, dv), dot(a2.xyz, dv)));
+                    if P.tool_contact == 1u {
+                        let ts = touch_slot(p);
+                        let who = impulse[ts + 1u].x;
+                        if who >= 0.0 {
+                            let t = impulse[ts];
+                            let share = w * t.w;
+                            nj = nj + t.xyz * share;
+                            if share > nbest {
+                                nbest = share;
+                                nci = u32(who);
+                            }
+                        }
+                    }
                 }
             }
         }
@@ -89,6 +133,18 @@ fn p2g_grid(@builtin(global_invocation_id) gid: vec3u, @builtin(num_workgroups) 
         v = apply_walls(v, c);
     }
     let xi = P.origin + vec3f(c) * P.dx;
+    if P.tool_contact == 1u {
+        for (var ci = 0u; ci < P.n_colliders; ci = ci + 1u) {
+            impulse[k * P.n_colliders + ci] = vec4f(0.0);
+        }
+        if nbest > 0.0 {
+            let dv = node_friction(nci, nj, xi, m, v);
+            impulse[k * P.n_colliders + nci] = vec4f(dv * m, 0.0);
+            v = v + dv;
+        }
+        grid[k] = vec4f(v, m);
+        return;
+    }
     for (var ci = 0u; ci < P.n_colliders; ci = ci + 1u) {
         let vn = collide(ci, xi, v);
         impulse[k * P.n_colliders + ci] = vec4f((vn - v) * m, 0.0);

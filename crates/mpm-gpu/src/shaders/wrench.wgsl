@@ -1,5 +1,5 @@
-// Per-collider wrench of the last step: Σ m Δv over the nodes and the pushed-out
-// particles (and Σ x_i × m Δv (about the origin; the host moves it to the collider's reference point)) over the
+// Per-collider wrench of the last step: Σ m Δv over the nodes and the particles' own
+// impulses (the push-out; with the particle tool contact also its normal impulses) (and Σ x_i × m Δv (about the origin; the host moves it to the collider's reference point)) over the
 // nodes, as a fixed tree inside each workgroup of 256 nodes; the host adds the
 // workgroup partials in order (f64) and divides by dt. Deterministic.
 
@@ -25,7 +25,7 @@ fn wrench(@builtin(local_invocation_id) lid: vec3u, @builtin(workgroup_id) wid: 
         }
         if k < P.n_particles {
             // The push-out's impulses on particle k.
-            let slot = P.n_bins * P.n_colliders + 2u * (k * P.n_colliders + ci);
+            let slot = particle_slot(k, ci);
             f = f + impulse[slot].xyz;
             t = t + impulse[slot + 1u].xyz;
         }
