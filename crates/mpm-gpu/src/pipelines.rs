@@ -13,6 +13,8 @@ const G2P: &str = include_str!("shaders/g2p.wgsl");
 const WRENCH: &str = include_str!("shaders/wrench.wgsl");
 const VON_MISES: &str = include_str!("shaders/von_mises.wgsl");
 const CONTACT: &str = include_str!("shaders/contact.wgsl");
+const NEO_HOOKEAN: &str = include_str!("shaders/neo_hookean.wgsl");
+const STVK: &str = include_str!("shaders/stvk.wgsl");
 
 /// Every pipeline of a step, in dispatch order, plus the wrench reduction.
 pub(crate) struct Pipelines {
@@ -89,10 +91,13 @@ impl Pipelines {
         };
         let bin = module("bin", &[BIN]);
         let control = module("control", &[CONTROL]);
-        let stress = module("stress", &[POLAR, STRESS]);
+        let stress = module("stress", &[POLAR, NEO_HOOKEAN, STVK, STRESS]);
         let contact = module("contact", &[COLLIDERS, CONTACT]);
         let p2g = module("p2g_grid", &[COLLIDERS, P2G_GRID]);
-        let g2p = module("g2p", &[POLAR, COLLIDERS, VON_MISES, G2P]);
+        let g2p = module(
+            "g2p",
+            &[POLAR, COLLIDERS, VON_MISES, NEO_HOOKEAN, STVK, G2P],
+        );
         let wrench = module("wrench", &[WRENCH]);
         let pipe = |m: &wgpu::ShaderModule, entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {

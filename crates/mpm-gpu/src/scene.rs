@@ -10,10 +10,20 @@ use deform_materials::plastic::{von_mises, PLASTICITY};
 
 use crate::error::GpuError;
 use crate::layout::{Footprint, MAX_COLLIDERS};
-use crate::solver::{GpuLaw, GpuMpmSolver};
+use crate::solver::{GpuElastic, GpuLaw, GpuMpmSolver};
 
-/// Laws with a GPU kernel, by the names users type.
-pub const GPU_LAWS: &[&str] = &["fixed-corotated"];
+/// Built-in laws with a GPU kernel, by the names users type.
+pub const GPU_LAWS: &[&str] = &["fixed-corotated", "neo-hookean", "stvk"];
+
+fn elastic_of(model: &str) -> Option<GpuElastic> {
+    [
+        GpuElastic::FixedCorotated,
+        GpuElastic::NeoHookean,
+        GpuElastic::StVenantKirchhoff,
+    ]
+    .into_iter()
+    .find(|e| e.name() == model)
+}
 
 fn unsupported(
     location: impl ToString,
@@ -45,7 +55,7 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
                     ),
                 ));
             }
-            if model != "fixed-corotated" {
+            let Some(elastic) = elastic_of(&model) else {
                 return Err(unsupported(
                     m.model_location(),
                     key,
@@ -54,7 +64,7 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
                         GPU_LAWS.join(", ")
                     ),
                 ));
-            }
+            };
             let mut p = m.params.clone();
             let bad = |e: deform_core::material::MaterialError| {
                 unsupported(
@@ -95,7 +105,8 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
                     format!("`{name}` has no GPU kernel"),
                 ));
             }
-            Ok(GpuLaw::FixedCorotated {
+            Ok(GpuLaw {
+                elastic,
                 mu,
                 lambda,
                 von_mises,

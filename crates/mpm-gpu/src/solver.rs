@@ -99,18 +99,48 @@ pub struct GpuMpmSolver {
     host: RefCell<HostState>,
 }
 
-/// A law with a GPU kernel: its kind code (`Mat.kind`) and constants.
+/// A built-in elastic law with a GPU kernel (`Mat.kind` of `shaders/common.wgsl`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GpuElastic {
+    /// Fixed corotated (`stress.wgsl`).
+    FixedCorotated,
+    /// Neo-Hookean with the ln J volume term (`neo_hookean.wgsl`).
+    NeoHookean,
+    /// St. Venant–Kirchhoff (`stvk.wgsl`).
+    StVenantKirchhoff,
+}
+
+impl GpuElastic {
+    /// The law's name in scenes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FixedCorotated => "fixed-corotated",
+            Self::NeoHookean => "neo-hookean",
+            Self::StVenantKirchhoff => "stvk",
+        }
+    }
+
+    fn kind(self) -> u32 {
+        match self {
+            Self::FixedCorotated => 0,
+            Self::NeoHookean => 1,
+            Self::StVenantKirchhoff => 2,
+        }
+    }
+}
+
+/// A law with a GPU kernel: which one and its constants.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum GpuLaw {
-    /// Fixed corotated with Lamé parameters μ, λ (Pa).
-    FixedCorotated {
-        /// μ, Pa.
-        mu: f64,
-        /// λ, Pa.
-        lambda: f64,
-        /// Von Mises return: yield stress σ_y and hardening modulus H, Pa.
-        von_mises: Option<(f64, f64)>,
-    },
+pub struct GpuLaw {
+    /// The elastic law.
+    pub elastic: GpuElastic,
+    /// μ, Pa.
+    pub mu: f64,
+    /// λ, Pa.
+    pub lambda: f64,
+    /// Von Mises return (`von_mises.wgsl`, the same for every elastic law: its criterion
+    /// is the Hencky stress with the law's μ): yield stress σ_y and hardening modulus H, Pa.
+    pub von_mises: Option<(f64, f64)>,
 }
 
 fn rows_of(m: &Mat3<f32>) -> [[f32; 4]; 3] {
@@ -192,13 +222,15 @@ impl GpuMpmSolver {
             .iter()
             .zip(laws)
             .zip(cpu.contact_stiffness())
-            .map(|((g, law), &contact_k)| match *law {
-                GpuLaw::FixedCorotated {
+            .map(|((g, law), &contact_k)| {
+                let GpuLaw {
+                    elastic,
                     mu,
                     lambda,
                     von_mises,
-                } => GpuMaterial {
-                    kind: 0,
+                } = *law;
+                GpuMaterial {
+                    kind: elastic.kind(),
                     invertible: g.law.invertible() as u32,
                     plastic: von_mises.is_some() as u32,
                     pad: 0,
@@ -210,7 +242,7 @@ impl GpuMpmSolver {
                     hardening: von_mises.map_or(0.0, |v| v.1 as f32),
                     contact_k: contact_k as f32,
                     pad2: 0.0,
-                },
+                }
             })
             .collect();
         let wall_kind = match p.wall {

@@ -47,12 +47,17 @@ fn explicit_f64_is_refused_where_it_is_written() {
 
 #[test]
 fn a_law_without_gpu_kernel_is_refused_by_name() {
-    let text = SMALL.replace("model = \"fixed-corotated\"", "model = \"neo-hookean\"");
+    let text = SMALL.replace("model = \"fixed-corotated\"", "model = \"ogden\"");
     let e = refusal(&text);
     assert!(
-        e.contains("`material.cube.model`") && e.contains("`neo-hookean` has no GPU kernel"),
+        e.contains("`material.cube.model`") && e.contains("`ogden` has no GPU kernel"),
         "{e}"
     );
+    for law in ["neo-hookean", "stvk"] {
+        let text = SMALL.replace("model = \"fixed-corotated\"", &format!("model = \"{law}\""));
+        let scene = Scene::parse(&text, "scene.toml").unwrap();
+        assert!(deform_mpm_gpu::scene::check_scene(&scene).is_ok(), "{law}");
+    }
     assert!(e.starts_with("scene.toml:23:"), "{e}");
 }
 

@@ -34,7 +34,8 @@ struct StepIn {
 }
 
 struct Mat {
-    // kind 0: fixed corotated; plastic 0: none, 1: von Mises. Lamé parameters, density,
+    // kind 0: fixed corotated, 1: Neo-Hookean, 2: St. Venant–Kirchhoff; plastic 0: none,
+    // 1: von Mises. Lamé parameters, density,
     // rest wave speed, yield stress and hardening modulus, and κ M, the contact spring
     // of the particle tool contact per unit particle size (Pa).
     kind: u32, invertible: u32, plastic: u32, _q: u32,

@@ -6,10 +6,12 @@
 // squared wave speed, both as the bits of non-negative floats under `atomicMax`
 // (ordered like the values, so the result does not depend on the order).
 //
-// Wave speed, fixed corotated: c² = max(g c₀², (2μ g + λ J²)/ρ) with g the Gershgorin
-// bound of σ_max² (the largest row sum of |FᵀF|). The first term is cfl.rs's geometric
-// bound; the second bounds its principal-frame tangent probe, whose values are
-// σ_i² (2μ + λ J²/σ_i²)/ρ along u_i ⊗ v_i and σ² (2μ − 2μ/(σ_i + σ_j))/ρ ≤ 2μ g/ρ across.
+// Wave speed: c² = max(c₀², g c₀², law bound) with g the Gershgorin bound of σ_max²
+// (the largest row sum of |FᵀF|). The first two terms are cfl.rs's rest and geometric
+// bounds; the law's term bounds its principal-frame tangent probe from above. Fixed
+// corotated: (2μ g + λ J²)/ρ, the probe's values being σ_i² (2μ + λ J²/σ_i²)/ρ along
+// u_i ⊗ v_i and σ² (2μ − 2μ/(σ_i + σ_j))/ρ ≤ 2μ g/ρ across; Neo-Hookean and St.
+// Venant–Kirchhoff: neo_hookean.wgsl, stvk.wgsl.
 
 
 fn wave_speed2(m: Mat, f: Rows) -> f32 {
@@ -22,7 +24,13 @@ fn wave_speed2(m: Mat, f: Rows) -> f32 {
     let g = max(dot(a, a) + c01 + c02, max(dot(b, b) + c01 + c12, dot(c, c) + c02 + c12));
     let j = det_rows(f);
     let c0 = m.c0 * m.c0;
-    return max(c0, max(g * c0, (2.0 * m.mu * g + m.lambda * j * j) / m.rho));
+    var law = (2.0 * m.mu * g + m.lambda * j * j) / m.rho;
+    if m.kind == 1u {
+        law = neo_hookean_wave_speed2(m, g, j);
+    } else if m.kind == 2u {
+        law = stvk_wave_speed2(m, f, g);
+    }
+    return max(c0, max(g * c0, law));
 }
 
 @compute @workgroup_size(128)

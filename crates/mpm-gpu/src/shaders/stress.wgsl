@@ -1,9 +1,20 @@
 // Stress of each particle and its P2G record: (x, m) and the rows of the affine matrix
 // (each with one component of m v in w),
 // A = m C − dt V⁰ D⁻¹ τ (Hu et al. 2018, eq. 29), τ = P Fᵀ the Kirchhoff stress.
-// Laws (`Mat.kind`): 0 fixed corotated, τ = 2μ (F − R) Fᵀ + λ J (J − 1) I.
+// Laws (`Mat.kind`): 0 fixed corotated, τ = 2μ (F − R) Fᵀ + λ J (J − 1) I (below);
+// 1 Neo-Hookean (neo_hookean.wgsl); 2 St. Venant–Kirchhoff (stvk.wgsl).
 
 fn kirchhoff(m: Mat, f: Rows) -> Rows {
+    if m.kind == 1u {
+        return neo_hookean_kirchhoff(m, f);
+    }
+    if m.kind == 2u {
+        return stvk_kirchhoff(m, f);
+    }
+    return fixed_corotated_kirchhoff(m, f);
+}
+
+fn fixed_corotated_kirchhoff(m: Mat, f: Rows) -> Rows {
     let r = polar_rotation(f);
     let j = det_rows(f);
     let d = Rows(f.r0 - r.r0, f.r1 - r.r1, f.r2 - r.r2);
