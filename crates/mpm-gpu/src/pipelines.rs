@@ -15,6 +15,7 @@ const VON_MISES: &str = include_str!("shaders/von_mises.wgsl");
 const CONTACT: &str = include_str!("shaders/contact.wgsl");
 const NEO_HOOKEAN: &str = include_str!("shaders/neo_hookean.wgsl");
 const STVK: &str = include_str!("shaders/stvk.wgsl");
+const SNOW: &str = include_str!("shaders/snow.wgsl");
 
 /// Every pipeline of a step, in dispatch order, plus the wrench reduction.
 pub(crate) struct Pipelines {
@@ -96,7 +97,7 @@ impl Pipelines {
         let p2g = module("p2g_grid", &[COLLIDERS, P2G_GRID]);
         let g2p = module(
             "g2p",
-            &[POLAR, COLLIDERS, VON_MISES, NEO_HOOKEAN, STVK, G2P],
+            &[POLAR, COLLIDERS, VON_MISES, SNOW, NEO_HOOKEAN, STVK, G2P],
         );
         let wrench = module("wrench", &[WRENCH]);
         let pipe = |m: &wgpu::ShaderModule, entry: &str| {

@@ -6,11 +6,11 @@ use deform_core::material::{lame_from_params, MaterialRegistry};
 use deform_core::scene::{
     Kernel, MaterialSource, Precision, Scene, Shape as SceneShape, SolverKind, Transfer,
 };
-use deform_materials::plastic::{von_mises, PLASTICITY};
+use deform_materials::plastic::{snow, von_mises, PLASTICITY};
 
 use crate::error::GpuError;
 use crate::layout::{Footprint, MAX_COLLIDERS};
-use crate::solver::{GpuElastic, GpuLaw, GpuMpmSolver};
+use crate::solver::{GpuElastic, GpuLaw, GpuMpmSolver, GpuPlastic};
 
 /// Built-in laws with a GPU kernel, by the names users type.
 pub const GPU_LAWS: &[&str] = &["fixed-corotated", "neo-hookean", "stvk"];
@@ -80,19 +80,29 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
                 .param_location(PLASTICITY)
                 .unwrap_or(m.table_location())
                 .clone();
-            let von_mises = match p.take_text(PLASTICITY).map_err(bad)?.as_deref() {
-                None => None,
+            let plastic = match p.take_text(PLASTICITY).map_err(bad)?.as_deref() {
+                None => GpuPlastic::None,
                 Some(von_mises::NAME) => {
                     let v =
                         von_mises::VonMises::<f64>::from_params(&model, mu, &mut p).map_err(bad)?;
-                    Some((v.yield_stress, v.hardening))
+                    GpuPlastic::VonMises {
+                        yield_stress: v.yield_stress,
+                        hardening: v.hardening,
+                    }
+                }
+                Some(snow::NAME) => {
+                    let v = snow::Snow::<f64>::from_params(&model, &mut p).map_err(bad)?;
+                    GpuPlastic::Snow {
+                        critical_compression: v.critical_compression,
+                        critical_stretch: v.critical_stretch,
+                    }
                 }
                 Some(other) => {
                     return Err(unsupported(
                         plastic_at,
                         format!("material.{}.plasticity", m.name),
                         format!(
-                        "the plastic return `{other}` has no GPU kernel (GPU returns: von-mises)"
+                        "the plastic return `{other}` has no GPU kernel (GPU returns: von-mises, snow)"
                     ),
                     ))
                 }
@@ -109,7 +119,7 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
                 elastic,
                 mu,
                 lambda,
-                von_mises,
+                plastic,
             })
         })
         .collect()

@@ -138,9 +138,29 @@ pub struct GpuLaw {
     pub mu: f64,
     /// λ, Pa.
     pub lambda: f64,
-    /// Von Mises return (`von_mises.wgsl`, the same for every elastic law: its criterion
-    /// is the Hencky stress with the law's μ): yield stress σ_y and hardening modulus H, Pa.
-    pub von_mises: Option<(f64, f64)>,
+    /// The plastic return (the same for every elastic law).
+    pub plastic: GpuPlastic,
+}
+
+/// A plastic return with a GPU kernel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GpuPlastic {
+    /// Elastic only.
+    None,
+    /// Von Mises on the Hencky stress with the law's μ (`von_mises.wgsl`).
+    VonMises {
+        /// σ_y, Pa.
+        yield_stress: f64,
+        /// H, Pa.
+        hardening: f64,
+    },
+    /// Singular-value clamping to [1 − θc, 1 + θs] (`snow.wgsl`).
+    Snow {
+        /// θc.
+        critical_compression: f64,
+        /// θs.
+        critical_stretch: f64,
+    },
 }
 
 fn rows_of(m: &Mat3<f32>) -> [[f32; 4]; 3] {
@@ -207,10 +227,12 @@ impl GpuMpmSolver {
             pos[id] = [x.x, x.y, x.z, parts.masses()[s]];
             vel[id] = [v.x, v.y, v.z, parts.rest_volumes()[s]];
             let mut c = rows_of(&parts.affine()[s]);
-            c[0][3] = parts
+            let (alpha, volume_ratio) = parts
                 .plastic_states()
                 .get(s)
-                .map_or(0.0, |q| q.plastic_strain);
+                .map_or((0.0, 1.0), |q| (q.plastic_strain, q.volume_ratio));
+            c[0][3] = alpha;
+            c[1][3] = volume_ratio;
             let f = rows_of(&parts.deformation_gradients()[s]);
             cmat[3 * id..3 * id + 3].copy_from_slice(&c);
             fmat[3 * id..3 * id + 3].copy_from_slice(&f);
@@ -227,19 +249,30 @@ impl GpuMpmSolver {
                     elastic,
                     mu,
                     lambda,
-                    von_mises,
+                    plastic,
                 } = *law;
+                let (code, a, b) = match plastic {
+                    GpuPlastic::None => (0, 0.0, 0.0),
+                    GpuPlastic::VonMises {
+                        yield_stress,
+                        hardening,
+                    } => (1, yield_stress, hardening),
+                    GpuPlastic::Snow {
+                        critical_compression,
+                        critical_stretch,
+                    } => (2, critical_compression, critical_stretch),
+                };
                 GpuMaterial {
                     kind: elastic.kind(),
                     invertible: g.law.invertible() as u32,
-                    plastic: von_mises.is_some() as u32,
+                    plastic: code,
                     pad: 0,
                     mu: mu as f32,
                     lambda: lambda as f32,
                     rho: g.density as f32,
                     c0: ((lambda + 2.0 * mu) / g.density).sqrt() as f32,
-                    yield_stress: von_mises.map_or(0.0, |v| v.0 as f32),
-                    hardening: von_mises.map_or(0.0, |v| v.1 as f32),
+                    yield_stress: a as f32,
+                    hardening: b as f32,
                     contact_k: contact_k as f32,
                     pad2: 0.0,
                 }
@@ -957,7 +990,9 @@ impl Solver for GpuMpmSolver {
                 .energy_density_batch(&fs[..e - k], &mut out[..e - k]);
             for i in k..e {
                 psi += (self.vol0[i] * out[i - k]) as f64;
-                jmin = jmin.min(fs[i - k].determinant() as f64);
+                // det F = det Fe det Fp (`volume_ratio`), as the CPU.
+                let vr = s.cmat[3 * i + 1][3] as f64;
+                jmin = jmin.min(fs[i - k].determinant() as f64 * vr);
             }
             k = e;
         }
@@ -1046,7 +1081,7 @@ impl Solver for GpuMpmSolver {
                 let dev = sigma - Mat3::identity() * (sigma.trace() / 3.0);
                 frame.position[i] = std::array::from_fn(|d| s.pos[i][d] as f64);
                 frame.velocity[i] = std::array::from_fn(|d| s.vel[i][d] as f64);
-                frame.jacobian[i] = je;
+                frame.jacobian[i] = je * s.cmat[3 * i + 1][3] as f64;
                 frame.plastic_strain[i] = s.cmat[3 * i][3] as f64;
                 frame.von_mises[i] = (1.5 * dev.norm_squared()).sqrt();
                 frame.material_id[i] = mat;

@@ -1,6 +1,6 @@
 //! The built-in laws with a GPU kernel other than fixed corotated (Neo-Hookean,
 //! `neo_hookean.wgsl`; St. Venant–Kirchhoff, `stvk.wgsl`; Neo-Hookean with the von Mises
-//! return) against the CPU f32 solver running the CPU law, on whatever adapter wgpu
+//! return; fixed corotated with the snow return, `snow.wgsl`) against the CPU f32 solver running the CPU law, on whatever adapter wgpu
 //! finds (CI: lavapipe). Without an adapter each test prints why and returns.
 //!
 //! The scene: a soft block (E = 30 kPa, 8³ = 512 particles) thrown at 1.2 m/s against
@@ -84,6 +84,8 @@ struct End {
     alpha: f64,
     /// `Solver::stable_dt` of the end state, s.
     stable_dt: f64,
+    /// The smallest det F = det Fe det Fp.
+    jmin: f64,
 }
 
 fn run(mut s: Box<dyn Solver>) -> End {
@@ -104,6 +106,7 @@ fn run(mut s: Box<dyn Solver>) -> End {
         x,
         v,
         elastic: s.diagnostics().elastic_energy,
+        jmin: s.diagnostics().min_jacobian,
         alpha: f.plastic_strain.iter().cloned().fold(0.0, f64::max),
         stable_dt: s.stable_dt(),
     }
@@ -168,8 +171,9 @@ fn compare(law: &str) {
     assert!(dx <= 1e-3, "positions {dx:e}");
     assert!(de <= 1e-2, "elastic energy {de:e}");
     // The GPU's wave-speed bound (every particle, the law's bound of the principal-frame
-    // probe) is at least the CPU's estimate, so its stable dt is at most the CPU's; and
-    // it is a bound, not a guess: within a factor 2.
+    // probe) is at least the CPU's estimate, so its stable dt is at most the CPU's (up to
+    // the f32 rounding of c and |v|max, 1e-6); and it is a bound, not a guess: within a
+    // factor 2.
     eprintln!(
         "stable dt gpu {:.6e} s, cpu {:.6e} s",
         g.stable_dt, c.stable_dt
@@ -180,7 +184,11 @@ fn compare(law: &str) {
         g.stable_dt,
         c.stable_dt
     );
-    if law.contains("von-mises") {
+    // det F is trilinear in F: its error is at most 3 × 5e-4 |F|² (|F| ≈ 1).
+    let dj = (g.jmin - c.jmin).abs();
+    eprintln!("min det F {:.6} vs {:.6} (|Δ| {dj:.3e})", g.jmin, c.jmin);
+    assert!(dj <= 2e-3, "min det F {} vs {}", g.jmin, c.jmin);
+    if law.contains("plasticity") {
         let da = (g.alpha - c.alpha).abs() / c.alpha;
         eprintln!(
             "max plastic strain {:.6e} vs {:.6e} (rel {da:.3e})",
@@ -210,5 +218,17 @@ fn stvk_matches_the_cpu_law() {
 fn neo_hookean_with_the_von_mises_return_matches_the_cpu_law() {
     compare(
         "model = \"neo-hookean\"\nplasticity = \"von-mises\"\nyield_stress = 1.0e3\nhardening = 1.0e3",
+    );
+}
+
+#[test]
+fn fixed_corotated_with_the_snow_return_matches_the_cpu_law() {
+    compare("model = \"fixed-corotated\"\nplasticity = \"snow\"");
+}
+
+#[test]
+fn neo_hookean_with_the_snow_return_matches_the_cpu_law() {
+    compare(
+        "model = \"neo-hookean\"\nplasticity = \"snow\"\ncritical_compression = 0.05\ncritical_stretch = 0.02",
     );
 }

@@ -35,9 +35,9 @@ struct StepIn {
 
 struct Mat {
     // kind 0: fixed corotated, 1: Neo-Hookean, 2: St. Venant–Kirchhoff; plastic 0: none,
-    // 1: von Mises. Lamé parameters, density,
-    // rest wave speed, yield stress and hardening modulus, and κ M, the contact spring
-    // of the particle tool contact per unit particle size (Pa).
+    // 1: von Mises, 2: snow. Lamé parameters, density, rest wave speed, the return's two
+    // constants (von Mises: yield stress and hardening modulus, Pa; snow: θc and θs),
+    // and κ M, the contact spring of the particle tool contact per unit particle size (Pa).
     kind: u32, invertible: u32, plastic: u32, _q: u32,
     mu: f32, lambda: f32, rho: f32, c0: f32,
     yield_stress: f32, hardening: f32, contact_k: f32, _s: f32,
@@ -51,7 +51,7 @@ struct Mat {
 // v, V⁰
 @group(0) @binding(4) var<storage, read_write> vel: array<vec4f>;
 // APIC C and F, three rows each per particle; the w of C's first row is the
-// accumulated plastic strain α.
+// accumulated plastic strain α, of its second row det Fp (`volume_ratio`).
 @group(0) @binding(5) var<storage, read_write> cmat: array<vec4f>;
 @group(0) @binding(6) var<storage, read_write> fmat: array<vec4f>;
 @group(0) @binding(7) var<storage, read> pmat: array<u32>;

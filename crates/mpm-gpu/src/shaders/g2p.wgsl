@@ -1,7 +1,7 @@
 // G2P with APIC (Jiang et al. 2015) and the quadratic kernel, one thread per particle:
 //   v_p = Σ w v_i, C_p = D⁻¹ Σ w v_i (x_i − x_p)ᵀ, F ← (I + dt C) F, x ← x + dt v_p.
 // Then the state checks of g2p.rs, the push-out of moving colliders (colliders.wgsl),
-// the plastic return (von_mises.wgsl), (finite, inside the domain, det F > 0 for laws that
+// the plastic return (von_mises.wgsl, snow.wgsl), (finite, inside the domain, det F > 0 for laws that
 // are not invertible) and the two maxima of the CFL limit (`cfl.rs`): |v| and the
 // squared wave speed, both as the bits of non-negative floats under `atomicMax`
 // (ordered like the values, so the result does not depend on the order).
@@ -95,15 +95,21 @@ fn g2p(@builtin(global_invocation_id) gid: vec3u, @builtin(num_workgroups) nwg: 
     }
     var fo = nf;
     var alpha = cmat[3u * p].w;
+    var volume_ratio = cmat[3u * p + 1u].w;
     if ok && mat.plastic == 1u {
         let r = von_mises_return(mat, nf, alpha);
         fo = r.fe;
         alpha = r.alpha;
+    } else if ok && mat.plastic == 2u {
+        let r = snow_return(mat, nf, alpha, volume_ratio);
+        fo = r.fe;
+        alpha = r.alpha;
+        volume_ratio = r.volume_ratio;
     }
     pos[p] = vec4f(xo, xm.w);
     vel[p] = vec4f(vo, vel[p].w);
     cmat[3u * p] = vec4f(c.r0, alpha);
-    cmat[3u * p + 1u] = vec4f(c.r1, 0.0);
+    cmat[3u * p + 1u] = vec4f(c.r1, volume_ratio);
     cmat[3u * p + 2u] = vec4f(c.r2, 0.0);
     fmat[3u * p] = vec4f(fo.r0, 0.0);
     fmat[3u * p + 1u] = vec4f(fo.r1, 0.0);
