@@ -53,8 +53,8 @@
 // Major ABI version: part of the entry symbol's name; a host loads only its own major.
 #define DeformABI_VERSION 1
 
-// Minor ABI version: raised when a field is appended to the descriptor.
-#define DeformABI_MINOR 0
+// Minor ABI version: raised when a field is appended to the descriptor (1: `gpu_wgsl`).
+#define DeformABI_MINOR 1
 
 // The first three fields of every descriptor of every version: read and checked first.
 typedef struct DeformDescriptorHeader {
@@ -186,7 +186,7 @@ typedef DeformStatus (*DeformPlasticReturnBatchFn)(const void *instance,
                                                    size_t *flowed,
                                                    struct DeformErrorBuffer *err);
 
-// The table a plugin exports (ABI 1.0). Entry points are nullable; the required ones
+// The table a plugin exports (ABI 1.1). Entry points are nullable; the required ones
 // are checked on load.
 typedef struct DeformPluginDescriptor {
   // Header: version and size (never moves).
@@ -223,6 +223,11 @@ typedef struct DeformPluginDescriptor {
   DeformFlagFn has_plasticity;
   // Optional: plastic return batch. Null: elastic.
   DeformPlasticReturnBatchFn plastic_return;
+  // ABI 1.1, optional: WGSL source of the law's first Piola–Kirchhoff stress for the
+  // GPU solver (`fn plugin_first_piola(f: mat3x3<f32>, k: array<f32, 8>) ->
+  // mat3x3<f32>`, `k` the parameters in schema order; every top-level name starts
+  // with `plugin_`). Empty: the law has no GPU kernel.
+  struct DeformStrRef gpu_wgsl;
 } DeformPluginDescriptor;
 
 #endif  /* DEFORM_MATERIAL_PLUGIN_H */

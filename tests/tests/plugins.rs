@@ -303,6 +303,29 @@ fn fixture(name: &str) -> PathBuf {
     cdylib(name)
 }
 
+/// ABI 1.1 appended `gpu_wgsl`: a plugin built for 1.0 still loads and works, and its
+/// bytes past the 1.0 prefix are not read (the fixture puts text there); a 1.1 plugin
+/// ships its WGSL through the ABI, the same text as its statically linked copy.
+#[test]
+fn an_abi_1_0_plugin_still_loads_and_a_1_1_plugin_ships_its_wgsl() {
+    let old = PluginLibrary::load(fixture("fixture-abi-1-0")).expect("an ABI 1.0 plugin loads");
+    assert_eq!(old.info().name, "abi-one-zero");
+    assert!(old.gpu_wgsl().is_none(), "{:?}", old.gpu_wgsl());
+    let law = old
+        .factory()
+        .create_f64(Params::new().with("mu", 2.0))
+        .expect("create");
+    let p = law.first_piola(&(Mat3::identity() * 1.5));
+    assert_eq!(p, Mat3::identity(), "P = μ (F − I)");
+    assert!(old.factory().gpu_wgsl().is_none());
+    let mr = PluginLibrary::load(cdylib("mooney-rivlin")).expect("mooney-rivlin loads");
+    let wgsl = mr.gpu_wgsl().expect("mooney-rivlin ships WGSL");
+    assert!(wgsl.contains("fn plugin_first_piola("), "{wgsl}");
+    let linked = deform_materials::registry();
+    let linked = linked.get("mooney-rivlin").expect("linked");
+    assert_eq!(linked.gpu_wgsl(), Some(wgsl));
+}
+
 #[test]
 fn broken_libraries_give_clear_errors() {
     let not_lib = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/not-a-library.so");

@@ -79,6 +79,8 @@ pub struct GpuMaterial {
     /// κ M of the particle tool contact (Pa), `MpmSolver::contact_stiffness`.
     pub contact_k: f32,
     pub pad2: f32,
+    /// A plugin law's parameters in schema order (`k` of its WGSL).
+    pub k: [[f32; 4]; 2],
 }
 
 /// Bytes of GPU storage per particle: x+m, v+V⁰, C, F, material, key, sorted index,

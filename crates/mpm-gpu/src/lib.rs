@@ -44,4 +44,4 @@ mod solver;
 pub use adapter::{probe_adapter, AdapterReport, GpuContext};
 pub use error::GpuError;
 pub use layout::{Footprint, MAX_COLLIDERS, STEPS_PER_SUBMIT};
-pub use solver::{GpuElastic, GpuLaw, GpuMpmSolver, GpuPlastic};
+pub use solver::{GpuElastic, GpuLaw, GpuMpmSolver, GpuPlastic, PLUGIN_CONSTANTS};

@@ -65,8 +65,66 @@ fn uniform(binding: u32, dynamic: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
+/// The WGSL of the scene's plugin laws (kind 16 + i for source i) and the generated
+/// dispatch the stress and G2P passes call: `gpu_plugin_kirchhoff` (τ = P Fᵀ from the
+/// plugin's `plugin_first_piola`) and `gpu_plugin_wave_speed2` (its
+/// `plugin_wave_speed2` where it has one, else 0: the rest and geometric bounds only).
+/// Each source's names `plugin_…` become `plugin<i>_…`, so two plugins cannot clash.
+fn plugin_module(sources: &[std::sync::Arc<str>]) -> Result<String, String> {
+    let mut out = String::new();
+    let mut tau = String::new();
+    let mut wave = String::new();
+    for (i, src) in sources.iter().enumerate() {
+        if !src.contains("fn plugin_first_piola(") {
+            return Err(format!(
+                "the plugin WGSL #{i} defines no `fn plugin_first_piola(f: mat3x3<f32>, k: array<f32, 8>) -> mat3x3<f32>`"
+            ));
+        }
+        out.push_str(&src.replace("plugin_", &format!("plugin{i}_")));
+        out.push('\n');
+        let kind = 16 + i;
+        tau.push_str(&format!(
+            "    if m.kind == {kind}u {{ p = plugin{i}_first_piola(fm, k); }}\n"
+        ));
+        if src.contains("fn plugin_wave_speed2(") {
+            wave.push_str(&format!(
+                "    if m.kind == {kind}u {{ return plugin{i}_wave_speed2(fm, k, m.rho); }}\n"
+            ));
+        }
+    }
+    out.push_str(&format!(
+        r#"
+fn gpu_plugin_constants(m: Mat) -> array<f32, 8> {{
+    return array<f32, 8>(m.k0.x, m.k0.y, m.k0.z, m.k0.w, m.k1.x, m.k1.y, m.k1.z, m.k1.w);
+}}
+
+fn gpu_plugin_kirchhoff(m: Mat, f: Rows) -> Rows {{
+    let fm = transpose(mat3x3f(f.r0, f.r1, f.r2));
+    let k = gpu_plugin_constants(m);
+    var p = mat3x3f(vec3f(0.0), vec3f(0.0), vec3f(0.0));
+{tau}    let t = transpose(p * transpose(fm));
+    return Rows(t[0], t[1], t[2]);
+}}
+
+fn gpu_plugin_wave_speed2(m: Mat, f: Rows) -> f32 {{
+    let fm = transpose(mat3x3f(f.r0, f.r1, f.r2));
+    let k = gpu_plugin_constants(m);
+{wave}    return 0.0;
+}}
+"#
+    ));
+    Ok(out)
+}
+
 impl Pipelines {
-    pub(crate) fn new(device: &wgpu::Device) -> Self {
+    /// Builds every pipeline; `plugins` are the WGSL sources of the scene's plugin laws
+    /// (an error names what a source lacks, or the compiler's message).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        plugins: &[std::sync::Arc<str>],
+    ) -> Result<Self, String> {
+        let plugin = plugin_module(plugins)?;
+        let plugin = plugin.as_str();
         let mut entries = vec![uniform(0, false), uniform(1, true), storage(2, true)];
         for b in 3..=17 {
             entries.push(storage(b, b == 7));
@@ -90,14 +148,24 @@ impl Pipelines {
                 source: wgpu::ShaderSource::Wgsl(src.into()),
             })
         };
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let bin = module("bin", &[BIN]);
         let control = module("control", &[CONTROL]);
-        let stress = module("stress", &[POLAR, NEO_HOOKEAN, STVK, STRESS]);
+        let stress = module("stress", &[POLAR, NEO_HOOKEAN, STVK, plugin, STRESS]);
         let contact = module("contact", &[COLLIDERS, CONTACT]);
         let p2g = module("p2g_grid", &[COLLIDERS, P2G_GRID]);
         let g2p = module(
             "g2p",
-            &[POLAR, COLLIDERS, VON_MISES, SNOW, NEO_HOOKEAN, STVK, G2P],
+            &[
+                POLAR,
+                COLLIDERS,
+                VON_MISES,
+                SNOW,
+                NEO_HOOKEAN,
+                STVK,
+                plugin,
+                G2P,
+            ],
         );
         let wrench = module("wrench", &[WRENCH]);
         let pipe = |m: &wgpu::ShaderModule, entry: &str| {
@@ -110,7 +178,7 @@ impl Pipelines {
                 cache: None,
             })
         };
-        Self {
+        let pipes = Self {
             begin: pipe(&control, "begin"),
             bounds: pipe(&control, "bounds"),
             plan: pipe(&control, "plan"),
@@ -128,6 +196,16 @@ impl Pipelines {
             finish: pipe(&control, "finish"),
             wrench: pipe(&wrench, "wrench"),
             layout,
+        };
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(if plugins.is_empty() {
+                format!("the GPU solver's shaders do not compile on this adapter: {e}")
+            } else {
+                format!(
+                    "a plugin law's WGSL does not compile (docs/plugins.md, \"A GPU kernel\"): {e}"
+                )
+            });
         }
+        Ok(pipes)
     }
 }

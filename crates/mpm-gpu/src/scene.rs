@@ -10,7 +10,7 @@ use deform_materials::plastic::{snow, von_mises, PLASTICITY};
 
 use crate::error::GpuError;
 use crate::layout::{Footprint, MAX_COLLIDERS};
-use crate::solver::{GpuElastic, GpuLaw, GpuMpmSolver, GpuPlastic};
+use crate::solver::{GpuElastic, GpuLaw, GpuMpmSolver, GpuPlastic, PLUGIN_CONSTANTS};
 
 /// Built-in laws with a GPU kernel, by the names users type.
 pub const GPU_LAWS: &[&str] = &["fixed-corotated", "neo-hookean", "stvk"];
@@ -37,33 +37,62 @@ fn unsupported(
     }
 }
 
-/// The GPU kernel of each material, or the refusal naming the scene key.
+/// The GPU kernel of each material, or the refusal naming the scene key, with the
+/// models of the built-in registry (`deform_materials::registry`, which links the plugin
+/// crates of the workspace). A `plugin = "path"` law is not loaded here: it passes, and
+/// [`build`] checks it with the plugin loaded.
 pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
+    laws_in(scene, &deform_materials::registry(), true)
+}
+
+/// [`gpu_laws`] with the models of `registry` (where the scene's plugins are loaded).
+/// A law that is not built in runs on the GPU when its model ships WGSL
+/// (`MaterialFactory::gpu_wgsl`, plugin ABI 1.1).
+pub fn gpu_laws_in(scene: &Scene, registry: &MaterialRegistry) -> Result<Vec<GpuLaw>, GpuError> {
+    laws_in(scene, registry, false)
+}
+
+fn laws_in(
+    scene: &Scene,
+    registry: &MaterialRegistry,
+    unloaded_plugins_pass: bool,
+) -> Result<Vec<GpuLaw>, GpuError> {
     scene
         .materials
         .iter()
         .map(|m| {
             let model = m.model_name();
             let key = format!("material.{}.model", m.name);
-            if matches!(m.source, MaterialSource::Plugin { .. }) {
-                return Err(unsupported(
-                    m.model_location(),
-                    key,
-                    format!(
-                        "the plugin law `{model}` has no GPU kernel (GPU laws: {})",
-                        GPU_LAWS.join(", ")
-                    ),
-                ));
-            }
-            let Some(elastic) = elastic_of(&model) else {
-                return Err(unsupported(
-                    m.model_location(),
-                    key,
-                    format!(
-                        "the law `{model}` has no GPU kernel (GPU laws: {})",
-                        GPU_LAWS.join(", ")
-                    ),
-                ));
+            let builtin = match m.source {
+                MaterialSource::Plugin { .. } => None,
+                MaterialSource::Model(_) => elastic_of(&model),
+            };
+            let Some(elastic) = builtin else {
+                let factory = registry.get(&model).ok();
+                if factory.is_none()
+                    && unloaded_plugins_pass
+                    && matches!(m.source, MaterialSource::Plugin { .. })
+                {
+                    return Ok(GpuLaw {
+                        elastic: GpuElastic::FixedCorotated,
+                        plugin: None,
+                        mu: 0.0,
+                        lambda: 0.0,
+                        plastic: GpuPlastic::None,
+                    });
+                }
+                let wgsl = factory.and_then(|f| Some((f, f.gpu_wgsl()?)));
+                let Some((factory, wgsl)) = wgsl else {
+                    return Err(unsupported(
+                        m.model_location(),
+                        key,
+                        format!(
+                            "the law `{model}` has no GPU kernel (GPU laws: {}, and plugin laws whose plugin ships WGSL: docs/plugins.md, \"A GPU kernel\")",
+                            GPU_LAWS.join(", ")
+                        ),
+                    ));
+                };
+                return plugin_law(m, &model, factory.info(), wgsl);
             };
             let mut p = m.params.clone();
             let bad = |e: deform_core::material::MaterialError| {
@@ -117,6 +146,7 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
             }
             Ok(GpuLaw {
                 elastic,
+                plugin: None,
                 mu,
                 lambda,
                 plastic,
@@ -125,8 +155,68 @@ pub fn gpu_laws(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
         .collect()
 }
 
-/// Everything in `scene` the GPU solver cannot run, as the first refusal.
+/// A plugin law with WGSL: its parameters in schema order (defaults filled, ranges
+/// checked), at most [`PLUGIN_CONSTANTS`]; no other key (no plastic return on the GPU).
+fn plugin_law(
+    m: &deform_core::scene::MaterialSpec,
+    model: &str,
+    info: &deform_core::material::MaterialInfo,
+    wgsl: &str,
+) -> Result<GpuLaw, GpuError> {
+    let bad = |e: deform_core::material::MaterialError| {
+        unsupported(
+            m.table_location(),
+            format!("material.{}", m.name),
+            e.to_string(),
+        )
+    };
+    if info.params.len() > PLUGIN_CONSTANTS {
+        return Err(unsupported(
+            m.model_location(),
+            format!("material.{}.model", m.name),
+            format!(
+                "the plugin law `{model}` has {} parameters; its WGSL gets at most {PLUGIN_CONSTANTS}",
+                info.params.len()
+            ),
+        ));
+    }
+    let mut p = m.params.clone();
+    let constants = info
+        .params
+        .iter()
+        .map(|spec| p.take_spec(model, spec))
+        .collect::<Result<Vec<f64>, _>>()
+        .map_err(bad)?;
+    p.take_spec(model, &deform_core::material::DENSITY)
+        .map_err(bad)?;
+    if let Some((name, _)) = p.iter().next() {
+        let at = m.param_location(name).unwrap_or(m.table_location());
+        return Err(unsupported(
+            at,
+            format!("material.{}.{name}", m.name),
+            format!("`{name}` has no GPU kernel for the plugin law `{model}`"),
+        ));
+    }
+    Ok(GpuLaw {
+        elastic: GpuElastic::FixedCorotated,
+        plugin: Some((wgsl.into(), constants)),
+        mu: 0.0,
+        lambda: 0.0,
+        plastic: GpuPlastic::None,
+    })
+}
+
+/// Everything in `scene` the GPU solver cannot run, as the first refusal (laws from
+/// the built-in registry: [`gpu_laws`]).
 pub fn check_scene(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
+    check_scene_in(scene, None)
+}
+
+/// [`check_scene`], the laws from `registry` when given (plugin laws checked too).
+pub fn check_scene_in(
+    scene: &Scene,
+    registry: Option<&MaterialRegistry>,
+) -> Result<Vec<GpuLaw>, GpuError> {
     let file = &scene.origin;
     let sim = &scene.simulation;
     let at = |l: &Option<deform_core::scene::Location>| {
@@ -190,12 +280,15 @@ pub fn check_scene(scene: &Scene) -> Result<Vec<GpuLaw>, GpuError> {
             "probes have no GPU kernel yet",
         ));
     }
-    gpu_laws(scene)
+    match registry {
+        Some(r) => gpu_laws_in(scene, r),
+        None => gpu_laws(scene),
+    }
 }
 
 /// Builds the GPU solver for `scene` (materials from `registry`).
 pub fn build(scene: &Scene, registry: &MaterialRegistry) -> Result<GpuMpmSolver, GpuError> {
-    let laws = check_scene(scene)?;
+    let laws = check_scene_in(scene, Some(registry))?;
     let cpu = deform_mpm::scene::build_typed::<f32>(scene, registry)?;
     GpuMpmSolver::from_cpu(&cpu, &laws, &scene.origin)
 }

@@ -130,10 +130,14 @@ impl GpuElastic {
 }
 
 /// A law with a GPU kernel: which one and its constants.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct GpuLaw {
-    /// The elastic law.
+    /// The elastic law (ignored when `plugin` is set).
     pub elastic: GpuElastic,
+    /// A plugin law: the WGSL its plugin ships (`plugin_first_piola`, plugin ABI 1.1,
+    /// `docs/plugins.md`) and its parameters in schema order (at most
+    /// [`PLUGIN_CONSTANTS`]).
+    pub plugin: Option<(std::sync::Arc<str>, Vec<f64>)>,
     /// μ, Pa.
     pub mu: f64,
     /// λ, Pa.
@@ -141,6 +145,9 @@ pub struct GpuLaw {
     /// The plastic return (the same for every elastic law).
     pub plastic: GpuPlastic,
 }
+
+/// The most parameters a plugin law passes to its WGSL (`k: array<f32, 8>`).
+pub const PLUGIN_CONSTANTS: usize = 8;
 
 /// A plastic return with a GPU kernel.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -209,7 +216,21 @@ impl GpuMpmSolver {
                 ),
             });
         }
-        let pipes = Pipelines::new(&ctx.device);
+        // The distinct plugin sources, in order of first use: plugin i is kind 16 + i.
+        let mut plugin_sources: Vec<std::sync::Arc<str>> = Vec::new();
+        for law in laws {
+            if let Some((src, _)) = &law.plugin {
+                if !plugin_sources.iter().any(|s| s == src) {
+                    plugin_sources.push(src.clone());
+                }
+            }
+        }
+        let pipes =
+            Pipelines::new(&ctx.device, &plugin_sources).map_err(|why| GpuError::Unsupported {
+                location: origin.into(),
+                key: "material".into(),
+                what: why,
+            })?;
         let device = &ctx.device;
         let materials = cpu.materials().to_vec();
         // Per-particle columns in id order.
@@ -247,10 +268,26 @@ impl GpuMpmSolver {
             .map(|((g, law), &contact_k)| {
                 let GpuLaw {
                     elastic,
+                    ref plugin,
                     mu,
                     lambda,
                     plastic,
                 } = *law;
+                let mut k = [[0f32; 4]; 2];
+                let (kind, c0) = match plugin {
+                    Some((src, constants)) => {
+                        for (i, c) in constants.iter().take(PLUGIN_CONSTANTS).enumerate() {
+                            k[i / 4][i % 4] = *c as f32;
+                        }
+                        let index = plugin_sources.iter().position(|s| s == src).unwrap_or(0);
+                        let m = g.law.p_wave_modulus() as f64;
+                        (16 + index as u32, (m / g.density).sqrt() as f32)
+                    }
+                    None => (
+                        elastic.kind(),
+                        ((lambda + 2.0 * mu) / g.density).sqrt() as f32,
+                    ),
+                };
                 let (code, a, b) = match plastic {
                     GpuPlastic::None => (0, 0.0, 0.0),
                     GpuPlastic::VonMises {
@@ -263,18 +300,19 @@ impl GpuMpmSolver {
                     } => (2, critical_compression, critical_stretch),
                 };
                 GpuMaterial {
-                    kind: elastic.kind(),
+                    kind,
                     invertible: g.law.invertible() as u32,
                     plastic: code,
                     pad: 0,
                     mu: mu as f32,
                     lambda: lambda as f32,
                     rho: g.density as f32,
-                    c0: ((lambda + 2.0 * mu) / g.density).sqrt() as f32,
+                    c0,
                     yield_stress: a as f32,
                     hardening: b as f32,
                     contact_k: contact_k as f32,
                     pad2: 0.0,
+                    k,
                 }
             })
             .collect();

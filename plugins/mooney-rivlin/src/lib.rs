@@ -14,7 +14,8 @@
 //!
 //! Parameters: `c10` (Pa), `c01` (Pa, default 0), `kappa` (Pa), with c10 + c01 > 0.
 //! Linked statically into deform (`--material mooney-rivlin`) and loadable as a cdylib
-//! (`--plugin libmooney_rivlin.so`, built with `--features dynamic`).
+//! (`--plugin libmooney_rivlin.so`, built with `--features dynamic`). Ships its P(F) in
+//! WGSL (`mooney_rivlin.wgsl`, plugin ABI 1.1), so it also runs on the GPU solver.
 
 use deform_core::material::invariants::{quadratic_volumetric, InvariantEnergy, Isochoric};
 use deform_core::material::{isotropic, MaterialError, ParamSpec, Params};
@@ -80,6 +81,8 @@ impl MaterialPlugin for Plugin {
     const SOURCE: &'static str =
         "Mooney 1940, J. Appl. Phys. 11:582; Rivlin 1948, Phil. Trans. R. Soc. A 241:379";
     const PARAMS: &'static [ParamSpec] = &[C10, C01, KAPPA];
+    /// P(F) for the GPU solver (plugin ABI 1.1).
+    const GPU_WGSL: &'static str = include_str!("mooney_rivlin.wgsl");
 
     fn create<T: Real>(mut p: Params) -> Result<MooneyRivlin<T>, MaterialError> {
         let c10 = p.take_spec(Self::NAME, &C10)?;

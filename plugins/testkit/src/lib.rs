@@ -21,7 +21,8 @@ use std::sync::OnceLock;
 pub const PLUGIN_CRATES: [&str; 3] = ["mooney-rivlin", "generalized-mooney-rivlin", "knowles"];
 
 /// The broken fixtures of `tests/fixtures/plugins/` (their `dynamic` feature is default).
-pub const FIXTURE_CRATES: [&str; 7] = [
+pub const FIXTURE_CRATES: [&str; 8] = [
+    "fixture-abi-1-0",
     "fixture-missing-symbol",
     "fixture-future-abi",
     "fixture-wrong-abi",

@@ -36,6 +36,12 @@ pub trait MaterialFactory: Send + Sync {
     fn create_f64(&self, params: Params) -> Result<Arc<dyn Material<f64>>, MaterialError>;
     /// Creates an `f32` law. Consumes the table; leftover keys are errors.
     fn create_f32(&self, params: Params) -> Result<Arc<dyn Material<f32>>, MaterialError>;
+    /// WGSL source of the law's P(F) for the GPU solver, where the model ships one (a
+    /// plugin's `gpu_wgsl`, ABI 1.1; `docs/plugins.md`). `None` (the default): no GPU
+    /// kernel from the model itself.
+    fn gpu_wgsl(&self) -> Option<&str> {
+        None
+    }
 }
 
 /// Constructor of a law in a given precision.

@@ -1,4 +1,4 @@
-//! The plugin ABI, version 1: plain C types only.
+//! The plugin ABI, version 1 (minor 1): plain C types only.
 //!
 //! A plugin library exports one function, [`ENTRY_SYMBOL`] (`deform_material_plugin_v1`;
 //! the name carries the *major* version), of type [`EntryFn`]. It returns a pointer to a
@@ -20,6 +20,10 @@
 //!   panics); error text goes into a host-owned [`ErrorBuffer`];
 //! * an instance is immutable after `create`: the host may call any entry point on it
 //!   from several threads at once, and calls `destroy` exactly once.
+//!
+//! Minors: 1.0 the table up to `plastic_return`; 1.1 appends `gpu_wgsl`, optional WGSL
+//! source of the law's P(F) for the GPU solver (`docs/plugins.md`, "A GPU kernel"). A
+//! 1.0 descriptor still loads (the host reads its 1.0 prefix and sees no WGSL).
 
 use std::ffi::c_void;
 
@@ -28,8 +32,8 @@ use crate::material::PlasticState;
 /// Major ABI version: part of the entry symbol's name; a host loads only its own major.
 pub const ABI_VERSION: u32 = 1;
 
-/// Minor ABI version: raised when a field is appended to the descriptor.
-pub const ABI_MINOR: u32 = 0;
+/// Minor ABI version: raised when a field is appended to the descriptor (1: `gpu_wgsl`).
+pub const ABI_MINOR: u32 = 1;
 
 /// Name of the exported entry point (major version [`ABI_VERSION`]).
 pub const ENTRY_SYMBOL: &str = "deform_material_plugin_v1";
@@ -243,7 +247,7 @@ pub struct DescriptorHeader {
     pub size: usize,
 }
 
-/// The table a plugin exports (ABI 1.0). Entry points are nullable; the required ones
+/// The table a plugin exports (ABI 1.1). Entry points are nullable; the required ones
 /// are checked on load.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
@@ -282,6 +286,11 @@ pub struct PluginDescriptor {
     pub has_plasticity: FlagFn,
     /// Optional: plastic return batch. Null: elastic.
     pub plastic_return: PlasticReturnBatchFn,
+    /// ABI 1.1, optional: WGSL source of the law's first Piola–Kirchhoff stress for the
+    /// GPU solver (`fn plugin_first_piola(f: mat3x3<f32>, k: array<f32, 8>) ->
+    /// mat3x3<f32>`, `k` the parameters in schema order; every top-level name starts
+    /// with `plugin_`). Empty: the law has no GPU kernel.
+    pub gpu_wgsl: StrRef,
 }
 
 // SAFETY: a descriptor holds pointers to immutable data and functions of a loaded
@@ -290,8 +299,12 @@ unsafe impl Send for PluginDescriptor {}
 // SAFETY: as above.
 unsafe impl Sync for PluginDescriptor {}
 
-/// Size of the ABI 1.0 descriptor, bytes: what `size` must be for `abi_minor == 0`.
-pub const DESCRIPTOR_SIZE_V1_0: usize = std::mem::size_of::<PluginDescriptor>();
+/// Size of the ABI 1.0 descriptor, bytes: what `size` must be for `abi_minor == 0` (the
+/// offset of the first 1.1 field).
+pub const DESCRIPTOR_SIZE_V1_0: usize = std::mem::offset_of!(PluginDescriptor, gpu_wgsl);
+
+/// Size of the ABI 1.1 descriptor, bytes: the least `size` for `abi_minor >= 1`.
+pub const DESCRIPTOR_SIZE_V1_1: usize = std::mem::size_of::<PluginDescriptor>();
 
 const _: () = {
     // A batch of nalgebra matrices is 9 n contiguous f64, column-major.

@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use super::abi::{
     DescriptorHeader, ErrorBuffer, ParamSpecAbi, PluginDescriptor, Status, StrRef, ABI_MINOR,
-    ABI_VERSION, DESCRIPTOR_SIZE_V1_0,
+    ABI_VERSION, DESCRIPTOR_SIZE_V1_1,
 };
 use crate::material::{
     Material, MaterialError, MaterialFactory, MaterialInfo, ParamSpec, Params, PlasticState,
@@ -46,6 +46,10 @@ pub trait MaterialPlugin: 'static {
     /// Builds the law from a parameter table (consume it with `take_spec`, end with
     /// `finish` so unknown keys are errors).
     fn create<T: Real>(params: Params) -> Result<Self::Law<T>, MaterialError>;
+
+    /// WGSL source of the law's P(F) for the GPU solver (ABI 1.1 `gpu_wgsl`, contract in
+    /// `docs/plugins.md`, "A GPU kernel"); empty (the default): no GPU kernel.
+    const GPU_WGSL: &'static str = "";
 
     /// Registry description with the given origin.
     fn info(origin: &str) -> MaterialInfo {
@@ -93,6 +97,9 @@ impl<P: MaterialPlugin> MaterialFactory for StaticFactory<P> {
     }
     fn create_f32(&self, params: Params) -> Result<Arc<dyn Material<f32>>, MaterialError> {
         Ok(Arc::new(P::create::<f32>(params)?))
+    }
+    fn gpu_wgsl(&self) -> Option<&str> {
+        (!P::GPU_WGSL.is_empty()).then_some(P::GPU_WGSL)
     }
 }
 
@@ -408,7 +415,7 @@ impl OwnedDescriptor {
     }
 }
 
-/// Builds the ABI 1.0 descriptor of `P` (what the macro's entry point returns, built once
+/// Builds the ABI 1.1 descriptor of `P` (what the macro's entry point returns, built once
 /// and kept in a `static`).
 pub fn descriptor<P: MaterialPlugin>() -> OwnedDescriptor {
     let params: Box<[ParamSpecAbi]> = P::PARAMS
@@ -429,7 +436,7 @@ pub fn descriptor<P: MaterialPlugin>() -> OwnedDescriptor {
         header: DescriptorHeader {
             abi_version: ABI_VERSION,
             abi_minor: ABI_MINOR,
-            size: DESCRIPTOR_SIZE_V1_0,
+            size: DESCRIPTOR_SIZE_V1_1,
         },
         name: StrRef::new(P::NAME),
         summary: StrRef::new(P::SUMMARY),
@@ -447,6 +454,7 @@ pub fn descriptor<P: MaterialPlugin>() -> OwnedDescriptor {
         stress_bound: Some(stress_bound_shim::<P>),
         has_plasticity: Some(has_plasticity_shim::<P>),
         plastic_return: Some(plastic_return_shim::<P>),
+        gpu_wgsl: StrRef::new(P::GPU_WGSL),
     };
     OwnedDescriptor {
         descriptor,

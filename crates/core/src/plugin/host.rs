@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use super::abi::{
     DescriptorHeader, EntryFn, ErrorBuffer, ParamSpecAbi, PluginDescriptor, Status, StrRef,
-    ABI_MINOR, ABI_VERSION, DESCRIPTOR_SIZE_V1_0, ENTRY_SYMBOL,
+    ABI_MINOR, ABI_VERSION, DESCRIPTOR_SIZE_V1_0, DESCRIPTOR_SIZE_V1_1, ENTRY_SYMBOL,
 };
 use crate::material::{
     Material, MaterialError, MaterialFactory, MaterialInfo, MaterialRegistry, ParamSpec,
@@ -31,6 +31,8 @@ const ERROR_CAPACITY: usize = 1024;
 
 /// Longest string accepted from a descriptor, bytes.
 const MAX_STR: usize = 64 * 1024;
+/// Longest WGSL source a plugin may ship, bytes.
+const MAX_WGSL: usize = 1024 * 1024;
 
 fn intern(s: &str) -> &'static str {
     static POOL: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
@@ -51,6 +53,8 @@ pub struct PluginLibrary {
     path: String,
     info: MaterialInfo,
     desc: PluginDescriptor,
+    /// ABI 1.1 `gpu_wgsl`, copied (none for a 1.0 plugin or an empty string).
+    gpu_wgsl: Option<String>,
     // Last: dropped after everything that could point into it.
     _lib: libloading::Library,
 }
@@ -186,15 +190,37 @@ impl PluginLibrary {
         }
         if header.size < DESCRIPTOR_SIZE_V1_0
             || (header.abi_minor == 0 && header.size != DESCRIPTOR_SIZE_V1_0)
+            || (header.abi_minor >= 1 && header.size < DESCRIPTOR_SIZE_V1_1)
         {
             return Err(ctx.e(format!(
-                "descriptor size {} bytes does not match ABI {}.{} ({} bytes for 1.0; later minors only append)",
-                header.size, header.abi_version, header.abi_minor, DESCRIPTOR_SIZE_V1_0
+                "descriptor size {} bytes does not match ABI {}.{} ({} bytes for 1.0, at least {} for 1.1; later minors only append)",
+                header.size, header.abi_version, header.abi_minor, DESCRIPTOR_SIZE_V1_0, DESCRIPTOR_SIZE_V1_1
             )));
         }
-        // SAFETY: `size` ≥ our descriptor's size: the 1.0 prefix is readable.
-        let desc: PluginDescriptor = unsafe { std::ptr::read_unaligned(ptr) };
+        // The prefix the plugin has (1.0: up to `plastic_return`), over a zeroed table:
+        // the fields of later minors stay empty (null pointers, empty strings).
+        // SAFETY: every field of the descriptor is valid all-zero (integers, raw
+        // pointers, nullable function pointers, `StrRef`s of length 0).
+        let mut desc: PluginDescriptor = unsafe { std::mem::zeroed() };
+        let known = if header.abi_minor == 0 {
+            DESCRIPTOR_SIZE_V1_0
+        } else {
+            DESCRIPTOR_SIZE_V1_1
+        };
+        // SAFETY: the plugin's descriptor has `header.size` ≥ `known` readable bytes (checked
+        // above); the destination is a local of `DESCRIPTOR_SIZE_V1_1` ≥ `known` bytes.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                ptr as *const u8,
+                &mut desc as *mut PluginDescriptor as *mut u8,
+                known,
+            )
+        };
         let info = Self::read_info(&ctx, &desc)?;
+        // SAFETY: descriptor strings live as long as the library (ABI contract).
+        let gpu_wgsl = unsafe { desc.gpu_wgsl.to_str(MAX_WGSL) }
+            .map_err(|e| ctx.e(format!("descriptor field `gpu_wgsl`: {e}")))?;
+        let gpu_wgsl = (!gpu_wgsl.is_empty()).then(|| gpu_wgsl.to_owned());
         let required = [
             ("create", desc.create.is_some()),
             ("destroy", desc.destroy.is_some()),
@@ -217,6 +243,7 @@ impl PluginLibrary {
             path: ctx.plugin,
             info,
             desc,
+            gpu_wgsl,
             _lib: lib,
         }))
     }
@@ -293,6 +320,11 @@ impl PluginLibrary {
         &self.info
     }
 
+    /// The law's WGSL for the GPU solver (ABI 1.1 `gpu_wgsl`), if the plugin ships one.
+    pub fn gpu_wgsl(&self) -> Option<&str> {
+        self.gpu_wgsl.as_deref()
+    }
+
     fn err(&self, why: impl std::fmt::Display) -> MaterialError {
         MaterialError::Plugin {
             plugin: self.path.clone(),
@@ -320,6 +352,9 @@ impl MaterialFactory for PluginFactory {
     }
     fn create_f32(&self, params: Params) -> Result<Arc<dyn Material<f32>>, MaterialError> {
         Ok(Arc::new(PluginMaterial::new(&self.lib, params)?))
+    }
+    fn gpu_wgsl(&self) -> Option<&str> {
+        self.lib.gpu_wgsl()
     }
 }
 

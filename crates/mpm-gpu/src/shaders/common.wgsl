@@ -41,6 +41,8 @@ struct Mat {
     kind: u32, invertible: u32, plastic: u32, _q: u32,
     mu: f32, lambda: f32, rho: f32, c0: f32,
     yield_stress: f32, hardening: f32, contact_k: f32, _s: f32,
+    // kind ≥ 16: plugin law kind − 16 (pipelines.rs); its parameters in schema order.
+    k0: vec4f, k1: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> P: Params;

@@ -11,7 +11,8 @@
 // bounds; the law's term bounds its principal-frame tangent probe from above. Fixed
 // corotated: (2μ g + λ J²)/ρ, the probe's values being σ_i² (2μ + λ J²/σ_i²)/ρ along
 // u_i ⊗ v_i and σ² (2μ − 2μ/(σ_i + σ_j))/ρ ≤ 2μ g/ρ across; Neo-Hookean and St.
-// Venant–Kirchhoff: neo_hookean.wgsl, stvk.wgsl.
+// Venant–Kirchhoff: neo_hookean.wgsl, stvk.wgsl; a plugin law: its own
+// `plugin_wave_speed2` where its WGSL has one, else none (c₀² and g c₀² only).
 
 
 fn wave_speed2(m: Mat, f: Rows) -> f32 {
@@ -25,7 +26,9 @@ fn wave_speed2(m: Mat, f: Rows) -> f32 {
     let j = det_rows(f);
     let c0 = m.c0 * m.c0;
     var law = (2.0 * m.mu * g + m.lambda * j * j) / m.rho;
-    if m.kind == 1u {
+    if m.kind >= 16u {
+        law = gpu_plugin_wave_speed2(m, f);
+    } else if m.kind == 1u {
         law = neo_hookean_wave_speed2(m, g, j);
     } else if m.kind == 2u {
         law = stvk_wave_speed2(m, f, g);
