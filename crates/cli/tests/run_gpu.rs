@@ -95,21 +95,22 @@ fn gpu_run_writes_the_cpu_files_and_repeats_byte_for_byte() {
 #[test]
 fn scene_device_key_selects_the_gpu_and_the_flag_overrides_it() {
     let dir = scratch("run_gpu_key");
-    // A law without a GPU kernel: refused when the scene asks for the GPU (exit 2, the
-    // key named), accepted on the CPU with --device cpu.
+    // A law without a GPU kernel (neo-hookean-j; neo-hookean has one since 2026-12-17):
+    // refused when the scene asks for the GPU (exit 2, the key named), accepted on the
+    // CPU with --device cpu.
     short_bench(&dir, "device = \"gpu\"\n");
     let text = std::fs::read_to_string(dir.join("scene.toml")).unwrap();
     let text = replace(
         &text,
         "model = \"fixed-corotated\"",
-        "model = \"neo-hookean\"",
+        "model = \"neo-hookean-j\"",
     );
     std::fs::write(dir.join("scene.toml"), text).unwrap();
     let out = run_in(&dir, &["run", "scene.toml", "--quiet"]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     let e = stderr(&out);
     assert!(
-        e.contains("`material.cube.model`") && e.contains("neo-hookean"),
+        e.contains("`material.cube.model`") && e.contains("`neo-hookean-j` has no GPU kernel"),
         "{e}"
     );
     assert!(!e.contains("panicked"), "{e}");

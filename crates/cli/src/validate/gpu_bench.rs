@@ -73,20 +73,14 @@ fn pinch(solver: &mut dyn Solver, end_time: f64, series: bool) -> Result<(usize,
 
 fn pinch_row(device: &str, series: bool) -> Row {
     let case = if series {
-        "gripper_pinch_dough (grid tool contact), series every step"
+        "gripper_pinch_dough (as shipped: particle tool contact), series every step"
     } else {
-        "gripper_pinch_dough (grid tool contact), no series"
+        "gripper_pinch_dough (as shipped: particle tool contact), no series"
     };
-    // The GPU has no kernel of the particle tool contact the shipped scene uses: both
-    // devices run the grid contact, so the rows compare the same physics.
-    let text = PINCH
-        .replace("tool_contact = \"particle\"", "tool_contact = \"grid\"")
-        .replace(
-            "wall = \"separate\"\n",
-            "wall = \"separate\"\nparticle_pushout = false\n",
-        );
+    // The shipped scene on both devices (the GPU runs the particle tool contact).
+    let text = PINCH;
     let end = 0.09;
-    let r = bench::solver(&text, "gripper_pinch_dough.toml", device == "gpu").and_then(|mut s| {
+    let r = bench::solver(text, "gripper_pinch_dough.toml", device == "gpu").and_then(|mut s| {
         let n = s.particle_count();
         pinch(s.as_mut(), end, series).map(|(steps, secs)| (n, steps, secs))
     });
