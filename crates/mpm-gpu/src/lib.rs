@@ -11,12 +11,14 @@
 //!            place, sort each bin's list by particle index
 //! contact    tool_contact = "particle": per particle, the normal       contact.wgsl
 //!            impulse of each collider it touches and its touch record
-//! stress     τ = P Fᵀ per particle; A = m C − dt V⁰ D⁻¹ τ                stress.wgsl
+//! stress     τ = P Fᵀ per particle (fixed corotated, Neo-Hookean,       stress.wgsl
+//!            StVK, or a plugin's own WGSL); A = m C − dt V⁰ D⁻¹ τ
 //! p2g+grid   per node: gather the 27 bins in a fixed order → m, m v;  p2g_grid.wgsl
 //!            v = m v / m + dt g; walls; colliders (m Δv kept per node)  colliders.wgsl
 //!            or, with the particle contact, the gathered normal impulses'
 //!            Coulomb friction
-//! g2p        per particle: v, C, F ← (I + dt C) F, x; checks; |v|max   g2p.wgsl
+//! g2p        per particle: v, C, F ← (I + dt C) F, x; checks; push-out;  g2p.wgsl
+//!            von Mises or snow return; |v|max
 //!            and the wave speed c² under integer atomicMax
 //! finish     record a failure or the step's maxima                       control.wgsl
 //! ```
