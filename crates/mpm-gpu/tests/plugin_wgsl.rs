@@ -65,6 +65,7 @@ struct End {
     v: Vec<[f64; 3]>,
     x: Vec<[f64; 3]>,
     elastic: f64,
+    stable_dt: f64,
 }
 
 fn run(mut s: Box<dyn Solver>) -> End {
@@ -85,6 +86,7 @@ fn run(mut s: Box<dyn Solver>) -> End {
         v,
         x,
         elastic: s.diagnostics().elastic_energy,
+        stable_dt: s.stable_dt(),
     }
 }
 
@@ -126,6 +128,15 @@ fn compare(registry: &MaterialRegistry, what: &str) {
          max |Δx| {dx:.3e} of max displacement ({umax:.4e} m), elastic energy {:.6e} vs {:.6e} J \
          (rel {de:.3e})",
         g.elastic, c.elastic
+    );
+    // The plugin's `plugin_wave_speed2` bounds the CPU's probe from above: the GPU's
+    // stable dt is at most the CPU's (to f32 rounding, 1e-6), and within a factor 2.
+    eprintln!("stable dt gpu {:.6e} s, cpu {:.6e} s", g.stable_dt, c.stable_dt);
+    assert!(
+        g.stable_dt <= c.stable_dt * (1.0 + 1e-6) && g.stable_dt >= 0.5 * c.stable_dt,
+        "stable dt gpu {} s, cpu {} s",
+        g.stable_dt,
+        c.stable_dt
     );
     assert!(c.elastic > 1e-5, "the block is deformed: {} J", c.elastic);
     assert!(dv <= 1e-3, "velocities {dv:e}");
