@@ -131,7 +131,10 @@ fn compare(registry: &MaterialRegistry, what: &str) {
     );
     // The plugin's `plugin_wave_speed2` bounds the CPU's probe from above: the GPU's
     // stable dt is at most the CPU's (to f32 rounding, 1e-6), and within a factor 2.
-    eprintln!("stable dt gpu {:.6e} s, cpu {:.6e} s", g.stable_dt, c.stable_dt);
+    eprintln!(
+        "stable dt gpu {:.6e} s, cpu {:.6e} s",
+        g.stable_dt, c.stable_dt
+    );
     assert!(
         g.stable_dt <= c.stable_dt * (1.0 + 1e-6) && g.stable_dt >= 0.5 * c.stable_dt,
         "stable dt gpu {} s, cpu {} s",
