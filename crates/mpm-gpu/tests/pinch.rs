@@ -15,13 +15,15 @@ fn trace(s: &mut dyn Solver, steps: usize, dt: f64) -> Vec<f64> {
         .map(|k| {
             s.step(dt).unwrap_or_else(|e| panic!("step {k}: {e}"));
             s.collider_wrenches(&mut w);
-            -w[1].force[0]
+            // The force the left finger exerts on the dough (the solvers' sign): the
+            // squeeze pushes it along +x.
+            w[1].force[0]
         })
         .collect()
 }
 
 #[test]
-#[ignore = "600 GPU steps of 19,405 particles: tens of minutes on lavapipe on a loaded 2-core machine; run with --ignored"]
+#[ignore = "600 GPU steps of 19,405 particles: 208 s on lavapipe (2026-12-17, 2-core machine), too long for the suite; run with --ignored"]
 fn pinch_grip_force_trace_matches_the_cpu_f32_solver() {
     if let Err(e) = deform_mpm_gpu::probe_adapter() {
         eprintln!("skipping the GPU test: {e}");
