@@ -9,10 +9,16 @@
 //! begin      refuse dt > dx / (c + |v|max) of the state before       control.wgsl
 //! bin        count particles per stencil base (integer atomics), scan,   bin.wgsl
 //!            place, sort each bin's list by particle index
-//! stress     τ = P Fᵀ per particle; A = m C − dt V⁰ D⁻¹ τ                stress.wgsl
+//! contact    tool_contact = "particle": per particle, the normal       contact.wgsl
+//!            impulse of each collider it touches and its touch record
+//! stress     τ = P Fᵀ per particle (fixed corotated, Neo-Hookean,       stress.wgsl
+//!            StVK, or a plugin's own WGSL); A = m C − dt V⁰ D⁻¹ τ
 //! p2g+grid   per node: gather the 27 bins in a fixed order → m, m v;  p2g_grid.wgsl
 //!            v = m v / m + dt g; walls; colliders (m Δv kept per node)  colliders.wgsl
-//! g2p        per particle: v, C, F ← (I + dt C) F, x; checks; |v|max   g2p.wgsl
+//!            or, with the particle contact, the gathered normal impulses'
+//!            Coulomb friction
+//! g2p        per particle: v, C, F ← (I + dt C) F, x; checks; push-out;  g2p.wgsl
+//!            von Mises or snow return; |v|max
 //!            and the wave speed c² under integer atomicMax
 //! finish     record a failure or the step's maxima                       control.wgsl
 //! ```
@@ -40,4 +46,4 @@ mod solver;
 pub use adapter::{probe_adapter, AdapterReport, GpuContext};
 pub use error::GpuError;
 pub use layout::{Footprint, MAX_COLLIDERS, STEPS_PER_SUBMIT};
-pub use solver::{GpuLaw, GpuMpmSolver};
+pub use solver::{GpuElastic, GpuLaw, GpuMpmSolver, GpuPlastic, PLUGIN_CONSTANTS};

@@ -11,10 +11,10 @@
 use std::cell::RefCell;
 use std::num::NonZeroU64;
 
-use deform_core::collider::{Collider, Shape};
+use deform_core::collider::{Collider, ColliderState, Shape};
 use deform_core::solver::{Diagnostics, FrameData, ProbeReading, Solver, StepError, Wrench};
 use deform_core::Mat3;
-use deform_mpm::{MaterialGroup, MpmParams, MpmSolver, Wall};
+use deform_mpm::{MaterialGroup, MpmParams, MpmSolver, ToolContact, Wall};
 
 use crate::adapter::GpuContext;
 use crate::error::GpuError;
@@ -66,7 +66,8 @@ struct HostState {
     bytes: Vec<u8>,
     wrenches: Vec<Wrench>,
     wrench_steps: Option<u64>,
-    /// Collider positions of the last flushed step (the torque reference points).
+    /// The colliders' torque reference points (`ColliderState::reference`: the pose
+    /// position plus the rotated `reference_point`) at the end of the last step, m.
     references: Vec<[f64; 3]>,
     /// dt of the last step, s.
     last_dt: f64,
@@ -84,6 +85,8 @@ pub struct GpuMpmSolver {
     n: u32,
     n_bins: u32,
     n_colliders: usize,
+    /// `tool_contact = "particle"`: the normal pass of `shaders/contact.wgsl` runs.
+    particle_contact: bool,
     stride: u32,
     params: MpmParams,
     materials: Vec<MaterialGroup<f32>>,
@@ -96,17 +99,74 @@ pub struct GpuMpmSolver {
     host: RefCell<HostState>,
 }
 
-/// A law with a GPU kernel: its kind code (`Mat.kind`) and constants.
+/// A built-in elastic law with a GPU kernel (`Mat.kind` of `shaders/common.wgsl`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GpuElastic {
+    /// Fixed corotated (`stress.wgsl`).
+    FixedCorotated,
+    /// Neo-Hookean with the ln J volume term (`neo_hookean.wgsl`).
+    NeoHookean,
+    /// St. Venant–Kirchhoff (`stvk.wgsl`).
+    StVenantKirchhoff,
+}
+
+impl GpuElastic {
+    /// The law's name in scenes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FixedCorotated => "fixed-corotated",
+            Self::NeoHookean => "neo-hookean",
+            Self::StVenantKirchhoff => "stvk",
+        }
+    }
+
+    fn kind(self) -> u32 {
+        match self {
+            Self::FixedCorotated => 0,
+            Self::NeoHookean => 1,
+            Self::StVenantKirchhoff => 2,
+        }
+    }
+}
+
+/// A law with a GPU kernel: which one and its constants.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GpuLaw {
+    /// The elastic law (ignored when `plugin` is set).
+    pub elastic: GpuElastic,
+    /// A plugin law: the WGSL its plugin ships (`plugin_first_piola`, plugin ABI 1.1,
+    /// `docs/plugins.md`) and its parameters in schema order (at most
+    /// [`PLUGIN_CONSTANTS`]).
+    pub plugin: Option<(std::sync::Arc<str>, Vec<f64>)>,
+    /// μ, Pa.
+    pub mu: f64,
+    /// λ, Pa.
+    pub lambda: f64,
+    /// The plastic return (the same for every elastic law).
+    pub plastic: GpuPlastic,
+}
+
+/// The most parameters a plugin law passes to its WGSL (`k: array<f32, 8>`).
+pub const PLUGIN_CONSTANTS: usize = 8;
+
+/// A plastic return with a GPU kernel.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum GpuLaw {
-    /// Fixed corotated with Lamé parameters μ, λ (Pa).
-    FixedCorotated {
-        /// μ, Pa.
-        mu: f64,
-        /// λ, Pa.
-        lambda: f64,
-        /// Von Mises return: yield stress σ_y and hardening modulus H, Pa.
-        von_mises: Option<(f64, f64)>,
+pub enum GpuPlastic {
+    /// Elastic only.
+    None,
+    /// Von Mises on the Hencky stress with the law's μ (`von_mises.wgsl`).
+    VonMises {
+        /// σ_y, Pa.
+        yield_stress: f64,
+        /// H, Pa.
+        hardening: f64,
+    },
+    /// Singular-value clamping to [1 − θc, 1 + θs] (`snow.wgsl`).
+    Snow {
+        /// θc.
+        critical_compression: f64,
+        /// θs.
+        critical_stretch: f64,
     },
 }
 
@@ -131,10 +191,12 @@ impl GpuMpmSolver {
         let side3 = [side; 3];
         let n_bins = side3.iter().map(|&s| s as u64).product::<u64>();
         let colliders = cpu.colliders().to_vec();
+        let particle_contact = p.tool_contact == ToolContact::Particle;
         let footprint = Footprint {
             particles: n as u64,
             nodes: n_bins,
             colliders: colliders.len() as u64,
+            particle_contact,
         };
         if n_bins > u32::MAX as u64 / 2 || n > u32::MAX as usize / 8 {
             return Err(GpuError::TooLarge {
@@ -154,7 +216,21 @@ impl GpuMpmSolver {
                 ),
             });
         }
-        let pipes = Pipelines::new(&ctx.device);
+        // The distinct plugin sources, in order of first use: plugin i is kind 16 + i.
+        let mut plugin_sources: Vec<std::sync::Arc<str>> = Vec::new();
+        for law in laws {
+            if let Some((src, _)) = &law.plugin {
+                if !plugin_sources.iter().any(|s| s == src) {
+                    plugin_sources.push(src.clone());
+                }
+            }
+        }
+        let pipes =
+            Pipelines::new(&ctx.device, &plugin_sources).map_err(|why| GpuError::Unsupported {
+                location: origin.into(),
+                key: "material".into(),
+                what: why,
+            })?;
         let device = &ctx.device;
         let materials = cpu.materials().to_vec();
         // Per-particle columns in id order.
@@ -172,10 +248,12 @@ impl GpuMpmSolver {
             pos[id] = [x.x, x.y, x.z, parts.masses()[s]];
             vel[id] = [v.x, v.y, v.z, parts.rest_volumes()[s]];
             let mut c = rows_of(&parts.affine()[s]);
-            c[0][3] = parts
+            let (alpha, volume_ratio) = parts
                 .plastic_states()
                 .get(s)
-                .map_or(0.0, |q| q.plastic_strain);
+                .map_or((0.0, 1.0), |q| (q.plastic_strain, q.volume_ratio));
+            c[0][3] = alpha;
+            c[1][3] = volume_ratio;
             let f = rows_of(&parts.deformation_gradients()[s]);
             cmat[3 * id..3 * id + 3].copy_from_slice(&c);
             fmat[3 * id..3 * id + 3].copy_from_slice(&f);
@@ -186,24 +264,56 @@ impl GpuMpmSolver {
         let gpu_mats: Vec<GpuMaterial> = materials
             .iter()
             .zip(laws)
-            .map(|(g, law)| match *law {
-                GpuLaw::FixedCorotated {
+            .zip(cpu.contact_stiffness())
+            .map(|((g, law), &contact_k)| {
+                let GpuLaw {
+                    elastic,
+                    ref plugin,
                     mu,
                     lambda,
-                    von_mises,
-                } => GpuMaterial {
-                    kind: 0,
+                    plastic,
+                } = *law;
+                let mut k = [[0f32; 4]; 2];
+                let (kind, c0) = match plugin {
+                    Some((src, constants)) => {
+                        for (i, c) in constants.iter().take(PLUGIN_CONSTANTS).enumerate() {
+                            k[i / 4][i % 4] = *c as f32;
+                        }
+                        let index = plugin_sources.iter().position(|s| s == src).unwrap_or(0);
+                        let m = g.law.p_wave_modulus() as f64;
+                        (16 + index as u32, (m / g.density).sqrt() as f32)
+                    }
+                    None => (
+                        elastic.kind(),
+                        ((lambda + 2.0 * mu) / g.density).sqrt() as f32,
+                    ),
+                };
+                let (code, a, b) = match plastic {
+                    GpuPlastic::None => (0, 0.0, 0.0),
+                    GpuPlastic::VonMises {
+                        yield_stress,
+                        hardening,
+                    } => (1, yield_stress, hardening),
+                    GpuPlastic::Snow {
+                        critical_compression,
+                        critical_stretch,
+                    } => (2, critical_compression, critical_stretch),
+                };
+                GpuMaterial {
+                    kind,
                     invertible: g.law.invertible() as u32,
-                    plastic: von_mises.is_some() as u32,
+                    plastic: code,
                     pad: 0,
                     mu: mu as f32,
                     lambda: lambda as f32,
                     rho: g.density as f32,
-                    c0: ((lambda + 2.0 * mu) / g.density).sqrt() as f32,
-                    yield_stress: von_mises.map_or(0.0, |v| v.0 as f32),
-                    hardening: von_mises.map_or(0.0, |v| v.1 as f32),
-                    pad2: [0.0; 2],
-                },
+                    c0,
+                    yield_stress: a as f32,
+                    hardening: b as f32,
+                    contact_k: contact_k as f32,
+                    pad2: 0.0,
+                    k,
+                }
             })
             .collect();
         let wall_kind = match p.wall {
@@ -231,7 +341,7 @@ impl GpuMpmSolver {
             n_materials: materials.len() as u32,
             n_colliders: colliders.len() as u32,
             row: 0,
-            pad: 0,
+            tool_contact: particle_contact as u32,
         };
         let stride = (std::mem::size_of::<StepIn>() as u32).next_multiple_of(ctx.uniform_align);
         use wgpu::util::DeviceExt;
@@ -307,7 +417,7 @@ impl GpuMpmSolver {
         let nc = colliders.len() as u64;
         let impulse = zeroed(
             "impulse",
-            (16 * n_bins + 32 * n as u64) * nc,
+            footprint.impulse_bytes(),
             wgpu::BufferUsages::STORAGE,
         );
         let n_wrench_blocks = (n_bins as u32).max(n as u32).div_ceil(WG_SCAN);
@@ -462,6 +572,7 @@ impl GpuMpmSolver {
             n: n as u32,
             n_bins: n_bins as u32,
             n_colliders: nc,
+            particle_contact,
             stride,
             params: p,
             materials,
@@ -491,8 +602,7 @@ impl GpuMpmSolver {
         self.host.borrow().c2.sqrt()
     }
 
-    fn collider_in(&self, c: &Collider, t: f64) -> GpuCollider {
-        let s = c.state(t);
+    fn collider_in(&self, c: &Collider, s: &ColliderState) -> GpuCollider {
         let r = s.pose.orientation.to_rotation_matrix();
         let r = r.matrix();
         let v4 = |v: [f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32, 0.0];
@@ -581,6 +691,9 @@ impl GpuMpmSolver {
                 run(&pp.scan_add, sg);
                 run(&pp.place, pg);
                 run(&pp.sort_bins, ng);
+                if self.particle_contact {
+                    run(&pp.contact, pg);
+                }
                 run(&pp.stress, pg);
                 run(&pp.p2g_grid, ng);
                 run(&pp.g2p, pg);
@@ -609,15 +722,6 @@ impl GpuMpmSolver {
         h.vmax = f32::from_bits(red[4]) as f64;
         h.c2 = f32::from_bits(red[5]) as f64;
         let t_end = *h.pending_time.last().unwrap_or(&h.flushed_time);
-        // Pose references for the wrench torque: the last step's collider positions.
-        for (ci, c) in h.pending[k - 1]
-            .colliders
-            .iter()
-            .take(self.n_colliders)
-            .enumerate()
-        {
-            h.references[ci] = [c.position[0], c.position[1], c.position[2]].map(|q| q as f64);
-        }
         if red[8] != NONE && h.failed.is_none() {
             let at = red[8] as u64;
             let idx = (at - before) as usize;
@@ -874,11 +978,13 @@ impl Solver for GpuMpmSolver {
             dt: dt as f32,
             ..StepIn::default()
         };
-        for (ci, c) in self.colliders.iter().enumerate().take(MAX_COLLIDERS) {
-            s.colliders[ci] = self.collider_in(c, t_end);
-        }
         let full = {
             let mut h = self.host.borrow_mut();
+            for (ci, c) in self.colliders.iter().enumerate().take(MAX_COLLIDERS) {
+                let state = c.state(t_end);
+                s.colliders[ci] = self.collider_in(c, &state);
+                h.references[ci] = state.reference.into();
+            }
             h.pending.push(s);
             h.pending_time.push(t_end);
             h.last_dt = dt;
@@ -922,7 +1028,9 @@ impl Solver for GpuMpmSolver {
                 .energy_density_batch(&fs[..e - k], &mut out[..e - k]);
             for i in k..e {
                 psi += (self.vol0[i] * out[i - k]) as f64;
-                jmin = jmin.min(fs[i - k].determinant() as f64);
+                // det F = det Fe det Fp (`volume_ratio`), as the CPU.
+                let vr = s.cmat[3 * i + 1][3] as f64;
+                jmin = jmin.min(fs[i - k].determinant() as f64 * vr);
             }
             k = e;
         }
@@ -1011,7 +1119,7 @@ impl Solver for GpuMpmSolver {
                 let dev = sigma - Mat3::identity() * (sigma.trace() / 3.0);
                 frame.position[i] = std::array::from_fn(|d| s.pos[i][d] as f64);
                 frame.velocity[i] = std::array::from_fn(|d| s.vel[i][d] as f64);
-                frame.jacobian[i] = je;
+                frame.jacobian[i] = je * s.cmat[3 * i + 1][3] as f64;
                 frame.plastic_strain[i] = s.cmat[3 * i][3] as f64;
                 frame.von_mises[i] = (1.5 * dev.norm_squared()).sqrt();
                 frame.material_id[i] = mat;

@@ -47,20 +47,24 @@ fn explicit_f64_is_refused_where_it_is_written() {
 
 #[test]
 fn a_law_without_gpu_kernel_is_refused_by_name() {
-    let text = SMALL.replace("model = \"fixed-corotated\"", "model = \"neo-hookean\"");
+    let text = SMALL.replace("model = \"fixed-corotated\"", "model = \"ogden\"");
     let e = refusal(&text);
     assert!(
-        e.contains("`material.cube.model`") && e.contains("`neo-hookean` has no GPU kernel"),
+        e.contains("`material.cube.model`") && e.contains("`ogden` has no GPU kernel"),
         "{e}"
     );
+    for law in ["neo-hookean", "stvk"] {
+        let text = SMALL.replace("model = \"fixed-corotated\"", &format!("model = \"{law}\""));
+        let scene = Scene::parse(&text, "scene.toml").unwrap();
+        assert!(deform_mpm_gpu::scene::check_scene(&scene).is_ok(), "{law}");
+    }
     assert!(e.starts_with("scene.toml:23:"), "{e}");
 }
 
 #[test]
 fn a_plastic_return_without_gpu_kernel_is_refused() {
-    let shipped = include_str!("../../../scenes/gripper_pinch_dough.toml");
-    let pinch = shipped.replace("tool_contact = \"particle\"", "tool_contact = \"grid\"");
-    let scene = Scene::parse(&pinch, "pinch.toml").unwrap();
+    let pinch = include_str!("../../../scenes/gripper_pinch_dough.toml");
+    let scene = Scene::parse(pinch, "pinch.toml").unwrap();
     assert!(
         deform_mpm_gpu::scene::check_scene(&scene).is_ok(),
         "von Mises runs on the GPU"
@@ -74,14 +78,15 @@ fn a_plastic_return_without_gpu_kernel_is_refused() {
     assert!(e.starts_with("scene.toml:"), "{e}");
 }
 
+/// The particle tool contact runs on the GPU (`shaders/contact.wgsl`): the shipped
+/// robot scene, which uses it, is accepted as written.
 #[test]
-fn the_particle_tool_contact_is_refused() {
+fn the_shipped_pinch_with_the_particle_tool_contact_is_accepted() {
     let shipped = include_str!("../../../scenes/gripper_pinch_dough.toml");
-    let e = refusal(shipped);
-    assert!(
-        e.contains("`mpm.tool_contact`") && e.contains("no GPU kernel"),
-        "{e}"
-    );
+    assert!(shipped.contains("tool_contact = \"particle\""));
+    let scene = Scene::parse(shipped, "gripper_pinch_dough.toml").unwrap();
+    let laws = deform_mpm_gpu::scene::check_scene(&scene);
+    assert!(laws.is_ok(), "{:?}", laws.err().map(|e| e.to_string()));
 }
 
 #[test]

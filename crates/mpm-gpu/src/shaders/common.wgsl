@@ -9,7 +9,9 @@ struct Params {
     cells: vec3i, wall_t: i32,
     // Grid side G (nodes and bins per axis), particles, bins G³, wall kind.
     side: u32, n_particles: u32, n_bins: u32, wall_kind: u32,
-    n_materials: u32, n_colliders: u32, row: u32, _pad: u32,
+    // tool_contact 0: grid projection of the colliders; 1: the particle tool contact
+    // (`contact.wgsl`).
+    n_materials: u32, n_colliders: u32, row: u32, tool_contact: u32,
 }
 
 // Per-step inputs, one 256-byte-aligned slot per step of a submission.
@@ -32,11 +34,15 @@ struct StepIn {
 }
 
 struct Mat {
-    // kind 0: fixed corotated; plastic 0: none, 1: von Mises. Lamé parameters, density,
-    // rest wave speed, yield stress and hardening modulus.
+    // kind 0: fixed corotated, 1: Neo-Hookean, 2: St. Venant–Kirchhoff; plastic 0: none,
+    // 1: von Mises, 2: snow. Lamé parameters, density, rest wave speed, the return's two
+    // constants (von Mises: yield stress and hardening modulus, Pa; snow: θc and θs),
+    // and κ M, the contact spring of the particle tool contact per unit particle size (Pa).
     kind: u32, invertible: u32, plastic: u32, _q: u32,
     mu: f32, lambda: f32, rho: f32, c0: f32,
-    yield_stress: f32, hardening: f32, _r: f32, _s: f32,
+    yield_stress: f32, hardening: f32, contact_k: f32, _s: f32,
+    // kind ≥ 16: plugin law kind − 16 (pipelines.rs); its parameters in schema order.
+    k0: vec4f, k1: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -47,7 +53,7 @@ struct Mat {
 // v, V⁰
 @group(0) @binding(4) var<storage, read_write> vel: array<vec4f>;
 // APIC C and F, three rows each per particle; the w of C's first row is the
-// accumulated plastic strain α.
+// accumulated plastic strain α, of its second row det Fp (`volume_ratio`).
 @group(0) @binding(5) var<storage, read_write> cmat: array<vec4f>;
 @group(0) @binding(6) var<storage, read_write> fmat: array<vec4f>;
 @group(0) @binding(7) var<storage, read> pmat: array<u32>;
@@ -68,8 +74,20 @@ fn load_box() -> Box {
     return Box(lo, dims, atomicLoad(&red[24]));
 }
 // Per node and collider: the momentum change m Δv (xyz), for the wrench reduction.
-// After them, per particle and collider: the push-out's m Δv and x × m Δv.
+// After them, per particle and collider: the particle's impulses m Δv and x × m Δv
+// (the contact's normal impulse and the push-out). With the particle tool contact, then
+// per particle its touch record (`contact.wgsl`).
 @group(0) @binding(16) var<storage, read_write> impulse: array<vec4f>;
+
+// The first of particle p's two impulse slots for collider ci.
+fn particle_slot(p: u32, ci: u32) -> u32 {
+    return P.n_bins * P.n_colliders + 2u * (p * P.n_colliders + ci);
+}
+
+// The first of particle p's two touch slots: (n, J), (collider or −1, 0, 0, 0).
+fn touch_slot(p: u32) -> u32 {
+    return P.n_bins * P.n_colliders + 2u * P.n_particles * P.n_colliders + 2u * p;
+}
 
 const WG: u32 = 128u;
 

@@ -1,15 +1,18 @@
 // G2P with APIC (Jiang et al. 2015) and the quadratic kernel, one thread per particle:
 //   v_p = Σ w v_i, C_p = D⁻¹ Σ w v_i (x_i − x_p)ᵀ, F ← (I + dt C) F, x ← x + dt v_p.
 // Then the state checks of g2p.rs, the push-out of moving colliders (colliders.wgsl),
-// the plastic return (von_mises.wgsl), (finite, inside the domain, det F > 0 for laws that
+// the plastic return (von_mises.wgsl, snow.wgsl), (finite, inside the domain, det F > 0 for laws that
 // are not invertible) and the two maxima of the CFL limit (`cfl.rs`): |v| and the
 // squared wave speed, both as the bits of non-negative floats under `atomicMax`
 // (ordered like the values, so the result does not depend on the order).
 //
-// Wave speed, fixed corotated: c² = max(g c₀², (2μ g + λ J²)/ρ) with g the Gershgorin
-// bound of σ_max² (the largest row sum of |FᵀF|). The first term is cfl.rs's geometric
-// bound; the second bounds its principal-frame tangent probe, whose values are
-// σ_i² (2μ + λ J²/σ_i²)/ρ along u_i ⊗ v_i and σ² (2μ − 2μ/(σ_i + σ_j))/ρ ≤ 2μ g/ρ across.
+// Wave speed: c² = max(c₀², g c₀², law bound) with g the Gershgorin bound of σ_max²
+// (the largest row sum of |FᵀF|). The first two terms are cfl.rs's rest and geometric
+// bounds; the law's term bounds its principal-frame tangent probe from above. Fixed
+// corotated: (2μ g + λ J²)/ρ, the probe's values being σ_i² (2μ + λ J²/σ_i²)/ρ along
+// u_i ⊗ v_i and σ² (2μ − 2μ/(σ_i + σ_j))/ρ ≤ 2μ g/ρ across; Neo-Hookean and St.
+// Venant–Kirchhoff: neo_hookean.wgsl, stvk.wgsl; a plugin law: its own
+// `plugin_wave_speed2` where its WGSL has one, else none (c₀² and g c₀² only).
 
 
 fn wave_speed2(m: Mat, f: Rows) -> f32 {
@@ -22,7 +25,15 @@ fn wave_speed2(m: Mat, f: Rows) -> f32 {
     let g = max(dot(a, a) + c01 + c02, max(dot(b, b) + c01 + c12, dot(c, c) + c02 + c12));
     let j = det_rows(f);
     let c0 = m.c0 * m.c0;
-    return max(c0, max(g * c0, (2.0 * m.mu * g + m.lambda * j * j) / m.rho));
+    var law = (2.0 * m.mu * g + m.lambda * j * j) / m.rho;
+    if m.kind >= 16u {
+        law = gpu_plugin_wave_speed2(m, f);
+    } else if m.kind == 1u {
+        law = neo_hookean_wave_speed2(m, g, j);
+    } else if m.kind == 2u {
+        law = stvk_wave_speed2(m, f, g);
+    }
+    return max(c0, max(g * c0, law));
 }
 
 @compute @workgroup_size(128)
@@ -87,15 +98,21 @@ fn g2p(@builtin(global_invocation_id) gid: vec3u, @builtin(num_workgroups) nwg: 
     }
     var fo = nf;
     var alpha = cmat[3u * p].w;
+    var volume_ratio = cmat[3u * p + 1u].w;
     if ok && mat.plastic == 1u {
         let r = von_mises_return(mat, nf, alpha);
         fo = r.fe;
         alpha = r.alpha;
+    } else if ok && mat.plastic == 2u {
+        let r = snow_return(mat, nf, alpha, volume_ratio);
+        fo = r.fe;
+        alpha = r.alpha;
+        volume_ratio = r.volume_ratio;
     }
     pos[p] = vec4f(xo, xm.w);
     vel[p] = vec4f(vo, vel[p].w);
     cmat[3u * p] = vec4f(c.r0, alpha);
-    cmat[3u * p + 1u] = vec4f(c.r1, 0.0);
+    cmat[3u * p + 1u] = vec4f(c.r1, volume_ratio);
     cmat[3u * p + 2u] = vec4f(c.r2, 0.0);
     fmat[3u * p] = vec4f(fo.r0, 0.0);
     fmat[3u * p + 1u] = vec4f(fo.r1, 0.0);
