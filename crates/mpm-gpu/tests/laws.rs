@@ -20,118 +20,44 @@
 //! Each test also checks that it tells the laws apart: the CPU fixed corotated run is
 //! farther from the CPU run of the law than 10 × the tolerance.
 
+mod common;
+
+use common::{adapter, dist, max_dist, run, End};
 use deform_core::solver::{FrameData, Solver};
-use deform_mpm_gpu::probe_adapter;
 use deform_scene::Scene;
 
 const STEPS: usize = 40;
 const DT: f64 = 1e-4;
 
-/// The scene of the module docs with material lines `law`.
+/// The block of `common::block_scene` with material lines `law` (E = 30 kPa, ν = 0.3).
 fn scene(law: &str) -> String {
-    format!(
-        r#"
-[simulation]
-solver = "mpm"
-end_time = 0.004
-dt = 1e-4
-gravity = [0.0, -9.81, 0.0]
-
-[mpm]
-domain_min = [0.0, 0.0, 0.0]
-domain_max = [0.2, 0.2, 0.2]
-dx = 0.01
-wall = "sticky"
-
-[[material]]
-name = "block"
-{law}
-youngs_modulus = 3.0e4
-poisson_ratio = 0.3
-density = 1000
-
-[[body]]
-material = "block"
-shape = "box"
-min = [0.08, 0.025, 0.08]
-max = [0.12, 0.065, 0.12]
-particles_per_cell = 2
-velocity = [0.6, -1.0, 0.3]
-"#
-    )
-}
-
-fn adapter() -> Option<String> {
-    match probe_adapter() {
-        Ok(a) => Some(a.name),
-        Err(e) => {
-            eprintln!("skipping the GPU test: {e}");
-            None
-        }
-    }
+    common::block_scene(&format!(
+        "{law}\nyoungs_modulus = 3.0e4\npoisson_ratio = 0.3"
+    ))
 }
 
 fn parse(text: &str) -> Scene {
     Scene::parse(text, "law.toml").expect("scene")
 }
 
-/// Positions and velocities by particle id, and the elastic energy, after the run.
-struct End {
-    x: Vec<[f64; 3]>,
-    v: Vec<[f64; 3]>,
-    elastic: f64,
-    /// The largest accumulated plastic strain α.
-    alpha: f64,
-    /// `Solver::stable_dt` of the end state, s.
-    stable_dt: f64,
-    /// The smallest det F = det Fe det Fp.
-    jmin: f64,
-}
-
-fn run(mut s: Box<dyn Solver>) -> End {
-    for k in 0..STEPS {
-        s.step(DT).unwrap_or_else(|e| panic!("step {k}: {e}"));
-    }
-    let mut f = FrameData::default();
-    s.frame(&mut f);
-    let n = f.position.len();
-    let (mut x, mut v) = (f.position.clone(), f.velocity.clone());
-    if f.id.len() == n {
-        for k in 0..n {
-            x[f.id[k] as usize] = f.position[k];
-            v[f.id[k] as usize] = f.velocity[k];
-        }
-    }
-    End {
-        x,
-        v,
-        elastic: s.diagnostics().elastic_energy,
-        jmin: s.diagnostics().min_jacobian,
-        alpha: f.plastic_strain.iter().cloned().fold(0.0, f64::max),
-        stable_dt: s.stable_dt(),
-    }
-}
-
 fn gpu(text: &str) -> End {
     let registry = deform_materials::registry();
-    run(Box::new(
-        deform_mpm_gpu::scene::build(&parse(text), &registry).expect("gpu solver"),
-    ))
+    run(
+        Box::new(deform_mpm_gpu::scene::build(&parse(text), &registry).expect("gpu solver")),
+        STEPS,
+        DT,
+    )
 }
 
 fn cpu_f32(text: &str) -> End {
     let registry = deform_materials::registry();
-    run(Box::new(
-        deform_mpm::scene::build_typed::<f32>(&parse(text), &registry).expect("cpu solver"),
-    ))
-}
-
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
-fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter().zip(b).map(|(p, q)| dist(p, q)).fold(0.0, f64::max)
+    run(
+        Box::new(
+            deform_mpm::scene::build_typed::<f32>(&parse(text), &registry).expect("cpu solver"),
+        ),
+        STEPS,
+        DT,
+    )
 }
 
 /// GPU against CPU f32 for the material lines `law` (module docs), and the CPU law

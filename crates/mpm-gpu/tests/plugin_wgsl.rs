@@ -9,9 +9,11 @@
 //! within 1e-3 of their largest values, elastic energy within 1e-2, the worst-case f32
 //! bounds argued there). The CPU runs the plugin's own Rust law in f32.
 
+mod common;
+
+use common::{adapter, block_scene, dist, max_dist, run};
 use deform_core::material::MaterialRegistry;
 use deform_core::solver::{FrameData, Solver};
-use deform_mpm_gpu::probe_adapter;
 use deform_scene::plugin::LoadPlugins;
 use deform_scene::Scene;
 
@@ -21,88 +23,10 @@ const DT: f64 = 1e-4;
 /// Mooney–Rivlin with μ = 2 (C10 + C01) = 10 kPa, κ = 20 kPa (rest wave speed 5.2 m/s).
 const LAW: &str = "model = \"mooney-rivlin\"\nc10 = 3.5e3\nc01 = 1.5e3\nkappa = 2.0e4";
 
-fn scene(law: &str) -> String {
-    format!(
-        r#"
-[simulation]
-solver = "mpm"
-end_time = 0.004
-dt = 1e-4
-gravity = [0.0, -9.81, 0.0]
-
-[mpm]
-domain_min = [0.0, 0.0, 0.0]
-domain_max = [0.2, 0.2, 0.2]
-dx = 0.01
-wall = "sticky"
-
-[[material]]
-name = "block"
-{law}
-density = 1000
-
-[[body]]
-material = "block"
-shape = "box"
-min = [0.08, 0.025, 0.08]
-max = [0.12, 0.065, 0.12]
-particles_per_cell = 2
-velocity = [0.6, -1.0, 0.3]
-"#
-    )
-}
-
-fn adapter() -> Option<String> {
-    match probe_adapter() {
-        Ok(a) => Some(a.name),
-        Err(e) => {
-            eprintln!("skipping the GPU test: {e}");
-            None
-        }
-    }
-}
-
-struct End {
-    v: Vec<[f64; 3]>,
-    x: Vec<[f64; 3]>,
-    elastic: f64,
-    stable_dt: f64,
-}
-
-fn run(mut s: Box<dyn Solver>) -> End {
-    for k in 0..STEPS {
-        s.step(DT).unwrap_or_else(|e| panic!("step {k}: {e}"));
-    }
-    let mut f = FrameData::default();
-    s.frame(&mut f);
-    let n = f.position.len();
-    let (mut x, mut v) = (f.position.clone(), f.velocity.clone());
-    if f.id.len() == n {
-        for k in 0..n {
-            x[f.id[k] as usize] = f.position[k];
-            v[f.id[k] as usize] = f.velocity[k];
-        }
-    }
-    End {
-        v,
-        x,
-        elastic: s.diagnostics().elastic_energy,
-        stable_dt: s.stable_dt(),
-    }
-}
-
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
-fn max_dist(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter().zip(b).map(|(p, q)| dist(p, q)).fold(0.0, f64::max)
-}
-
 /// GPU against CPU f32 with the laws of `registry`; `what` names the route.
 fn compare(registry: &MaterialRegistry, what: &str) {
     let Some(name) = adapter() else { return };
-    let scene = Scene::parse(&scene(LAW), "mr.toml").expect("scene");
+    let scene = Scene::parse(&block_scene(LAW), "mr.toml").expect("scene");
     let x0 = {
         let c = deform_mpm::scene::build_typed::<f32>(&scene, registry).expect("cpu");
         let mut f = FrameData::default();
@@ -113,12 +37,18 @@ fn compare(registry: &MaterialRegistry, what: &str) {
         }
         x
     };
-    let g = run(Box::new(
-        deform_mpm_gpu::scene::build(&scene, registry).expect("the plugin law runs on the GPU"),
-    ));
-    let c = run(Box::new(
-        deform_mpm::scene::build_typed::<f32>(&scene, registry).expect("cpu"),
-    ));
+    let g = run(
+        Box::new(
+            deform_mpm_gpu::scene::build(&scene, registry).expect("the plugin law runs on the GPU"),
+        ),
+        STEPS,
+        DT,
+    );
+    let c = run(
+        Box::new(deform_mpm::scene::build_typed::<f32>(&scene, registry).expect("cpu")),
+        STEPS,
+        DT,
+    );
     let vmax = c.v.iter().map(|v| dist(v, &[0.0; 3])).fold(0.0, f64::max);
     let umax = max_dist(&c.x, &x0);
     let dv = max_dist(&g.v, &c.v) / vmax;
@@ -178,7 +108,7 @@ fn the_mooney_rivlin_cdylib_runs_on_the_gpu_through_the_abi() {
 
 #[test]
 fn a_plugin_law_without_wgsl_is_refused_by_name() {
-    let text = scene("model = \"knowles\"\nmu = 1.0e4\nb = 0.6\nn = 2.5\nkappa = 2.0e4");
+    let text = block_scene("model = \"knowles\"\nmu = 1.0e4\nb = 0.6\nn = 2.5\nkappa = 2.0e4");
     let scene = Scene::parse(&text, "k.toml").expect("scene");
     let e = deform_mpm_gpu::scene::check_scene(&scene)
         .expect_err("knowles ships no WGSL")
@@ -197,7 +127,7 @@ fn plugin_wgsl_that_does_not_compile_is_an_error() {
     if adapter().is_none() {
         return;
     }
-    let scene = Scene::parse(&scene(LAW), "mr.toml").expect("scene");
+    let scene = Scene::parse(&block_scene(LAW), "mr.toml").expect("scene");
     let registry = deform_materials::registry();
     let cpu = deform_mpm::scene::build_typed::<f32>(&scene, &registry).expect("cpu");
     let mut laws = deform_mpm_gpu::scene::gpu_laws(&scene).expect("laws");
