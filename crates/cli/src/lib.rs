@@ -14,4 +14,7 @@ pub mod render;
 pub mod stability;
 mod validate;
 
+/// The SPH validation studies (`deform validate`, the SPH examples and long tests).
+pub use validate::sph_studies;
+
 pub use error::CliError;

@@ -40,7 +40,6 @@ pub mod neighbours;
 pub mod particles;
 pub mod scene;
 pub mod solver;
-pub mod validation;
 
 pub use boundary::{Contact, Load, Prescribed, Probe, Region};
 pub use error::SphError;

@@ -558,6 +558,12 @@ impl SphSolver {
         &self.model.nl
     }
 
+    /// The implicit integrators' system (sizes of the matrix and factor), `None` for the
+    /// explicit one.
+    pub fn implicit_state(&self) -> Option<&ImplicitState> {
+        self.implicit.as_ref()
+    }
+
     /// Counters of the last step.
     pub fn stats(&self) -> StepStats {
         self.stats
@@ -586,6 +592,25 @@ impl SphSolver {
     pub fn energies(&self) -> (f64, f64) {
         self.model
             .energy(&self.x, self.history.as_ref(), &self.fields)
+    }
+
+    /// RMS over all pairs of the relative pair error |ε_ij| / |X_ij|, ε_ij = F_i X_ij − x_ij
+    /// (Ganzenmüller 2015): the non-affine part of the motion that the corrected gradient
+    /// does not see, i.e. the amplitude of the zero-energy (hourglass) modes.
+    pub fn hourglass_measure(&self) -> f64 {
+        let m = &self.model;
+        let (x, f) = (&self.x, &self.fields.f);
+        let (mut sum, mut n) = (0.0, 0usize);
+        for i in 0..m.nl.len() {
+            for p in m.nl.pairs(i) {
+                let j = m.nl.index[p] as usize;
+                let xr = m.cg.xr[p];
+                let e = crate::kugelstadt2021_hourglass::error_vector(&f[i], &xr, &x[i], &x[j]);
+                sum += e.norm_squared() / xr.norm_squared();
+                n += 1;
+            }
+        }
+        (sum / n.max(1) as f64).sqrt()
     }
 
     /// Total elastic + hourglass energy of positions `x` (same plastic state), J.

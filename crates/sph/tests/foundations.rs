@@ -379,3 +379,38 @@ fn explicit_steps_are_bit_identical_across_thread_counts() {
         );
     }
 }
+
+/// Large stretches of the 8-node bar (0.2 L and 1.0 L) stay stable: J > 0 and no energy
+/// drift over 10,000 explicit steps.
+#[test]
+fn bar8_large_stretch_neo_hookean_is_stable() {
+    for stretch in [0.2, 1.0] {
+        let mut s = bar8(neo_hookean(100.0, 0.0), stretch, SphParams::default());
+        let e0 = {
+            let d = s.diagnostics();
+            d.kinetic_energy + d.elastic_energy
+        };
+        let mut jmin = f64::INFINITY;
+        let mut energy = Vec::new();
+        for _ in 0..10000 {
+            s.step(1e-4).unwrap();
+            let d = s.diagnostics();
+            jmin = jmin.min(d.min_jacobian);
+            energy.push(d.kinetic_energy + d.elastic_energy);
+        }
+        // Symplectic Euler's energy oscillates within a band of O(ω dt); it must not drift:
+        // the band of the last 2000 steps stays within that of the first 2000.
+        let first = energy[..2000].iter().fold(0.0f64, |a, &b| a.max(b));
+        let last = energy[8000..].iter().fold(0.0f64, |a, &b| a.max(b));
+        eprintln!(
+            "stretch {stretch} L: min J {jmin:.4}, band max first/initial {:.5}, last/first {:.6}",
+            first / e0,
+            last / first
+        );
+        assert!(jmin > 0.0);
+        assert!(
+            last <= first * (1.0 + 1e-3),
+            "energy grew: {last} vs {first}"
+        );
+    }
+}

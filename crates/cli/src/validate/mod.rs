@@ -16,6 +16,7 @@ pub mod scaling;
 pub mod sph_analytic;
 pub mod sph_bench;
 pub mod sph_hourglass;
+pub mod sph_studies;
 pub mod two_discretisations;
 
 use serde::Serialize;

@@ -3,14 +3,12 @@
 //! implicit), the cantilever under gravity against Euler–Bernoulli, and (full run only)
 //! the 4000-particle bar against the triangle-wave series and the clamped bar of
 //! `docs/reference-cases.md` against its reference frequencies. The studies themselves live in
-//! `deform_sph::validation` (and `crates/sph/tests/`); this file runs them for the table.
+//! `super::sph_studies` (and `crates/sph/tests/`); this file runs them for the table.
 
 use std::time::Instant;
 
+use super::sph_studies::{bar4000, cantilever_static_with, clamped_bar_with, period, BeamSetup};
 use deform_core::solver::{ProbeReading, Solver};
-use deform_sph::validation::{
-    bar4000, cantilever_static_with, clamped_bar_with, period, BeamSetup,
-};
 use deform_sph::{BodySpec, Boundary, Centering, Integrator, ParticleSet, Probe, Region};
 use deform_sph::{SphParams, SphSolver};
 

@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use deform_sph::validation::{
+use super::sph_studies::{
     bar4000, bar_wave, cantilever_run, cantilever_solver_error, cantilever_speed,
 };
 use deform_sph::{Integrator, KernelKind, NewtonParams, NonlinearMethod};

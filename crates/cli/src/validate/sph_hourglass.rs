@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use deform_sph::validation::hourglass_study;
+use super::sph_studies::hourglass_study;
 
 use super::{CaseResult, Plot, Report};
 

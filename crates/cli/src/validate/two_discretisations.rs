@@ -21,10 +21,10 @@
 
 use std::time::Instant;
 
+use super::sph_studies::{bar4000_trajectory, neo_hookean_stretch};
 use deform_core::material::Params;
 use deform_core::solver::Solver;
 use deform_mpm::{Body, Collider, MaterialGroup, MpmParams, MpmSolver, Shape, Volume, Wall};
-use deform_sph::validation::{bar4000_trajectory, neo_hookean_stretch};
 use deform_sph::Integrator;
 
 use super::{CaseResult, Plot, Report};

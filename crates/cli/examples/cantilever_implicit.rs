@@ -2,9 +2,9 @@
 //! `cantilever_implicit [method] [steps] [tolerance] [history] [max-iterations] [compare]`
 //! with method `newton`, `newton-reuse` or `quasi-newton` (default); 5 warm-up steps,
 //! then `steps` timed ones. With `compare`, the tip trajectory is compared with the
-//! converged one (`validation::cantilever_solver_error`). `BE=1` in the environment:
+//! converged one (`sph_studies::cantilever_solver_error`). `BE=1` in the environment:
 //! backward Euler instead of Newmark.
-use deform_sph::validation::{cantilever_run, cantilever_solver_error};
+use deform_cli::sph_studies::{cantilever_run, cantilever_solver_error};
 use deform_sph::{Integrator, NewtonParams, NonlinearMethod};
 
 fn main() {
@@ -31,7 +31,7 @@ fn main() {
         "newton-reuse" => newton.reuse_factor = true,
         _ => newton.method = NonlinearMethod::QuasiNewton,
     }
-    let print = |r: &deform_sph::validation::CantileverSpeed| {
+    let print = |r: &deform_cli::sph_studies::CantileverSpeed| {
         println!(
             "{:.0} ns per particle-step, {:.2} wall s per simulated s, {:.2} iterations and {:.2} factorisations per step, tip {:.6} m at {:.3} s, {}",
             r.ns_per_particle_step,

@@ -2,7 +2,7 @@
 //! [second-order]` (5 warm-up steps, then `steps` timed ones; prints ns per
 //! particle-step; `second-order`: quadratic gradient, support 2.5, corrected quadrature;
 //! a third argument: the hourglass weight α, default 0.1).
-use deform_sph::validation::cantilever_speed_with;
+use deform_cli::sph_studies::cantilever_speed_with;
 use deform_sph::Integrator;
 
 fn main() {

@@ -1,45 +1,9 @@
-//! Validation against closed forms: quick ones run in CI, long ones are ignored (run
-//! with `cargo test -p deform-sph --release --test validation -- --ignored --nocapture`).
+//! The SPH validation studies (`deform_cli::sph_studies`) against closed forms: quick
+//! ones run in CI, long ones are ignored (run with
+//! `cargo test -p deform-cli --release --test sph_validation -- --ignored --nocapture`).
 
-mod common;
-
-use common::*;
-use deform_core::solver::Solver;
-use deform_sph::validation::*;
+use deform_cli::sph_studies::*;
 use deform_sph::*;
-
-#[test]
-fn bar8_large_stretch_neo_hookean_is_stable() {
-    for stretch in [0.2, 1.0] {
-        let mut s = bar8(neo_hookean(100.0, 0.0), stretch, SphParams::default());
-        let e0 = {
-            let d = s.diagnostics();
-            d.kinetic_energy + d.elastic_energy
-        };
-        let mut jmin = f64::INFINITY;
-        let mut energy = Vec::new();
-        for _ in 0..10000 {
-            s.step(1e-4).unwrap();
-            let d = s.diagnostics();
-            jmin = jmin.min(d.min_jacobian);
-            energy.push(d.kinetic_energy + d.elastic_energy);
-        }
-        // Symplectic Euler's energy oscillates within a band of O(ω dt); it must not drift:
-        // the band of the last 2000 steps stays within that of the first 2000.
-        let first = energy[..2000].iter().fold(0.0f64, |a, &b| a.max(b));
-        let last = energy[8000..].iter().fold(0.0f64, |a, &b| a.max(b));
-        eprintln!(
-            "stretch {stretch} L: min J {jmin:.4}, band max first/initial {:.5}, last/first {:.6}",
-            first / e0,
-            last / first
-        );
-        assert!(jmin > 0.0);
-        assert!(
-            last <= first * (1.0 + 1e-3),
-            "energy grew: {last} vs {first}"
-        );
-    }
-}
 
 #[test]
 #[ignore = "long study (~1 min): the 4000-particle bar against the triangle-wave series"]
@@ -132,7 +96,7 @@ fn cantilever_speed_report() {
         ..Default::default()
     };
     let (mut r, reference, dev) =
-        deform_sph::validation::cantilever_solver_error(Integrator::Newmark, quasi, 100).unwrap();
+        deform_cli::sph_studies::cantilever_solver_error(Integrator::Newmark, quasi, 100).unwrap();
     r.tip_history.clear();
     let largest = reference.largest_deflection();
     eprintln!(

@@ -1,6 +1,6 @@
 //! Cantilever (static, vs Euler–Bernoulli) and clamped bar (frequencies vs the reference
 //! 3D FE references) for the first- and second-order discretisations.
-use deform_sph::validation::*;
+use deform_cli::sph_studies::*;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -1,5 +1,7 @@
-//! Validation studies returning numbers (for `deform validate` and the ignored long
-//! tests in `tests/validation.rs`). Each compares with a closed form or a reference.
+//! The SPH validation studies returning numbers (for `deform validate`, the ignored long
+//! tests in `crates/cli/tests/sph_validation.rs` and the SPH examples of this crate).
+//! Each compares with a closed form or a reference. They live here, with the other
+//! studies, so that the solver needs the built-in laws only in its tests.
 
 use std::sync::Arc;
 
@@ -7,12 +9,11 @@ use deform_core::material::Params;
 use deform_core::solver::Solver;
 use deform_core::Material;
 
-use crate::boundary::{Probe, Region};
-use crate::corrected_gradient::GradientOrder;
-use crate::error::SphError;
-use crate::implicit::NewtonParams;
-use crate::particles::{Centering, ParticleSet};
-use crate::solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, Support};
+use deform_sph::corrected_gradient::GradientOrder;
+use deform_sph::{
+    BodySpec, Boundary, Centering, Integrator, NewtonParams, ParticleSet, Probe, Region, SphError,
+    SphParams, SphSolver, Support,
+};
 
 fn law(name: &str, e: f64, nu: f64) -> Result<Arc<dyn Material<f64>>, SphError> {
     Ok(deform_materials::registry().create::<f64>(
@@ -512,7 +513,7 @@ pub fn cantilever_run(
         s.probe_readings(&mut r);
         let n = s.particle_count() as f64;
         let k = steps as f64;
-        let linear = match s.implicit.as_ref() {
+        let linear = match s.implicit_state() {
             None => "—".to_string(),
             Some(st) => match st.factor_nonzeros() {
                 Some(nnz) => format!(
@@ -552,7 +553,7 @@ pub fn cantilever_solver_error(
     let reference = NewtonParams {
         tolerance: 1e-7,
         max_iterations: 100,
-        method: crate::implicit::NonlinearMethod::QuasiNewton,
+        method: deform_sph::implicit::NonlinearMethod::QuasiNewton,
         ..Default::default()
     };
     let reference = cantilever_run(integrator, 2e-3, 5, steps, reference, false, 0.1)?;
@@ -802,10 +803,10 @@ pub struct BarWaveRun {
 
 /// Runs [`BarWaveRun`]'s case with `kernel`, `integrator` and `dt` (None: ½ of the CFL
 /// step), for `periods` periods of 20 s. Implicit runs reuse the Cholesky factor
-/// (modified Newton, [`crate::NewtonParams::reuse_factor`]).
+/// (modified Newton, [`deform_sph::NewtonParams::reuse_factor`]).
 pub fn bar_wave(
     n: usize,
-    kernel: crate::KernelKind,
+    kernel: deform_sph::KernelKind,
     integrator: Integrator,
     dt: Option<f64>,
     periods: f64,
@@ -862,26 +863,7 @@ pub fn bar_wave(
     })
 }
 
-/// RMS over all pairs of the relative pair error |ε_ij| / |X_ij|, ε_ij = F_i X_ij − x_ij
-/// (Ganzenmüller 2015): the non-affine part of the motion that the corrected gradient
-/// does not see, i.e. the amplitude of the zero-energy (hourglass) modes.
-pub fn hourglass_measure(s: &SphSolver) -> f64 {
-    let m = &s.model;
-    let (x, f) = (&s.x, &s.fields.f);
-    let (mut sum, mut n) = (0.0, 0usize);
-    for i in 0..m.nl.len() {
-        for p in m.nl.pairs(i) {
-            let j = m.nl.index[p] as usize;
-            let xr = m.cg.xr[p];
-            let e = crate::kugelstadt2021_hourglass::error_vector(&f[i], &xr, &x[i], &x[j]);
-            sum += e.norm_squared() / xr.norm_squared();
-            n += 1;
-        }
-    }
-    (sum / n.max(1) as f64).sqrt()
-}
-
-/// Samples (t s, free-end y displacement m, [`hourglass_measure`]) of [`hourglass_study`].
+/// Samples (t s, free-end y displacement m, [`SphSolver::hourglass_measure`]) of [`hourglass_study`].
 pub type HourglassSamples = Vec<(f64, f64, f64)>;
 
 /// Zero-energy-mode control on and off: the clamped bar of `docs/reference-cases.md` in bending
@@ -908,13 +890,13 @@ pub fn hourglass_study(
     let mut r = Vec::new();
     s.probe_readings(&mut r);
     let y0 = r[0].position[1];
-    let mut out = vec![(0.0, 0.0, hourglass_measure(&s))];
+    let mut out = vec![(0.0, 0.0, s.hourglass_measure())];
     while s.time() < t_end - 1e-12 {
         if let Err(e) = s.step(dt) {
             return Ok((out, Some(e.to_string())));
         }
         s.probe_readings(&mut r);
-        out.push((s.time(), r[0].position[1] - y0, hourglass_measure(&s)));
+        out.push((s.time(), r[0].position[1] - y0, s.hourglass_measure()));
     }
     Ok((out, None))
 }
