@@ -46,7 +46,7 @@ fn rel(a: f64, b: f64) -> f64 {
 /// floor band at t ≈ 0.18 s and is bouncing. Centre of mass, kinetic and elastic energy
 /// within 1e-4 relative of the CPU f32 solver.
 #[test]
-#[ignore = "3000 GPU steps: about an hour on lavapipe on a loaded 2-core machine (seconds on a GPU); run with --ignored"]
+#[ignore = "3000 GPU steps, 6 min on lavapipe (seconds on a GPU). Run 2026-12-17: FAILS the elastic energy (1.57e-4 against the 1e-4 bound; centre of mass 3.6e-6, kinetic energy 1.3e-6 pass); run with --ignored"]
 fn bench_cube_small_matches_the_cpu_f32_solver_at_0_3_s() {
     let Some(name) = adapter() else { return };
     let mut g = gpu(SMALL).expect("gpu solver");
