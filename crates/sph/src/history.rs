@@ -125,18 +125,24 @@ impl History {
         f: &[Mat3<f64>],
         p: &mut [Mat3<f64>],
     ) {
-        let w = self.width;
-        let n = law.len();
-        for (k, (f, p)) in f.iter().zip(p.iter_mut()).enumerate() {
-            let i = start + k;
-            let mut tau = [Mat3::zeros()];
-            law.kirchhoff_batch(
-                std::slice::from_ref(f),
-                &self.rows[i * w..i * w + n],
-                &mut tau,
-            );
+        // τ of the run in one batch (rows are contiguous when the law's row is the
+        // widest), else particle by particle; then P = τ F⁻ᵀ in place.
+        let (w, n) = (self.width, law.len());
+        if n == w {
+            law.kirchhoff_batch(f, &self.rows[start * w..(start + f.len()) * w], p);
+        } else {
+            for (k, (f, p)) in f.iter().zip(p.iter_mut()).enumerate() {
+                let i = start + k;
+                law.kirchhoff_batch(
+                    std::slice::from_ref(f),
+                    &self.rows[i * w..i * w + n],
+                    std::slice::from_mut(p),
+                );
+            }
+        }
+        for (f, p) in f.iter().zip(p.iter_mut()) {
             *p = match f.try_inverse() {
-                Some(fi) => tau[0] * fi.transpose(),
+                Some(fi) => *p * fi.transpose(),
                 None => Mat3::from_element(f64::NAN),
             };
         }
@@ -151,17 +157,18 @@ impl History {
         f: &[Mat3<f64>],
         psi: &mut [f64],
     ) {
-        let w = self.width;
-        let n = law.len();
+        let (w, n) = (self.width, law.len());
+        if n == w {
+            law.energy_density_batch(f, &self.rows[start * w..(start + f.len()) * w], psi);
+            return;
+        }
         for (k, (f, psi)) in f.iter().zip(psi.iter_mut()).enumerate() {
             let i = start + k;
-            let mut out = [0.0];
             law.energy_density_batch(
                 std::slice::from_ref(f),
                 &self.rows[i * w..i * w + n],
-                &mut out,
+                std::slice::from_mut(psi),
             );
-            *psi = out[0];
         }
     }
 }
