@@ -1,6 +1,7 @@
 //! The explicit reference cantilever for profiling: `cantilever_explicit [steps]
 //! [second-order]` (5 warm-up steps, then `steps` timed ones; prints ns per
-//! particle-step; `second-order`: quadratic gradient, support 2.5, corrected quadrature;
+//! particle-step; `second-order`: the second-order discretisation with the clamp on the
+//! face, `sph_studies::cantilever_solver`;
 //! a third argument: the hourglass weight α, default 0.1).
 use deform_cli::sph_studies::cantilever_speed_with;
 use deform_sph::Integrator;

@@ -3,7 +3,8 @@
 //! with method `newton`, `newton-reuse` or `quasi-newton` (default); 5 warm-up steps,
 //! then `steps` timed ones. With `compare`, the tip trajectory is compared with the
 //! converged one (`sph_studies::cantilever_solver_error`). `BE=1` in the environment:
-//! backward Euler instead of Newmark.
+//! backward Euler instead of Newmark. `SECOND_ORDER=1`: the second-order discretisation
+//! with the clamp on the face (`sph_studies::cantilever_solver`).
 use deform_cli::sph_studies::{cantilever_run, cantilever_solver_error};
 use deform_sph::{Integrator, NewtonParams, NonlinearMethod};
 
@@ -26,6 +27,7 @@ fn main() {
     } else {
         Integrator::Newmark
     };
+    let second = std::env::var("SECOND_ORDER").is_ok();
     match method.as_str() {
         "newton" => {}
         "newton-reuse" => newton.reuse_factor = true,
@@ -44,7 +46,8 @@ fn main() {
         )
     };
     if arg(6).is_some_and(|a| a == "compare") {
-        let (r, reference, dev) = cantilever_solver_error(integrator, newton, steps).unwrap();
+        let (r, reference, dev) =
+            cantilever_solver_error(integrator, newton, steps, second).unwrap();
         print(&r);
         let scale = reference.largest_deflection();
         println!(
@@ -53,7 +56,7 @@ fn main() {
             100.0 * dev / scale
         );
     } else {
-        let r = cantilever_run(integrator, 2e-3, 5, steps, newton, false, 0.1).unwrap();
+        let r = cantilever_run(integrator, 2e-3, 5, steps, newton, second, 0.1).unwrap();
         print(&r);
     }
 }

@@ -15,7 +15,7 @@ fn bar4000_small_matches_series() {
 }
 
 #[test]
-#[ignore = "long study (1–4 min on 2 loaded cores); second order: 15.807 Hz, −0.30 % (first order: 15.655 Hz, −1.26 %)"]
+#[ignore = "long study (1–4 min on 2 loaded cores); second order: 15.808 Hz, −0.30 % (first order: 15.655 Hz, −1.26 %)"]
 fn clamped_bar_longitudinal() {
     let f = clamped_bar_with(false, 5e-5, &BeamSetup::second_order(0.1)).unwrap();
     eprintln!(
@@ -26,7 +26,7 @@ fn clamped_bar_longitudinal() {
 }
 
 #[test]
-#[ignore = "long study (1–4 min on 2 loaded cores); second order: 1.0105 Hz, −0.76 % (first order: 0.9065 Hz, −11 %)"]
+#[ignore = "long study (1–4 min on 2 loaded cores); second order: 1.0129 Hz, −0.52 % (first order: 0.9065 Hz, −11 %)"]
 fn clamped_bar_bending() {
     let f = clamped_bar_with(true, 5e-5, &BeamSetup::second_order(0.1)).unwrap();
     eprintln!(
@@ -49,6 +49,21 @@ fn cantilever_euler_bernoulli() {
         );
         assert!((d / eb - 1.0).abs() < 0.05, "{n} across: {d} vs {eb}");
     }
+}
+
+/// The reference cantilever of docs/reference-cases.md with the second-order
+/// discretisation and the clamp on the face: its static tip lies within 1 % of the 3D
+/// finite-element −1.3860 m (measured −1.3944 m, +0.61 %; the first order gives
+/// −1.4722 m, +6.2 %). About 35 s on 2 loaded cores.
+#[test]
+fn cantilever_static_tip_within_one_percent_of_fem() {
+    let (tip, wall) = cantilever_static_tip(true).unwrap();
+    let rel = tip / FEM_STATIC_TIP - 1.0;
+    eprintln!(
+        "second order: static tip {tip:.5} m, {:+.2} % of 3D FEM, {wall:.1} s",
+        rel * 100.0
+    );
+    assert!(rel.abs() < 0.01, "{tip} m: {:+.2} %", rel * 100.0);
 }
 
 #[test]
@@ -96,7 +111,8 @@ fn cantilever_speed_report() {
         ..Default::default()
     };
     let (mut r, reference, dev) =
-        deform_cli::sph_studies::cantilever_solver_error(Integrator::Newmark, quasi, 100).unwrap();
+        deform_cli::sph_studies::cantilever_solver_error(Integrator::Newmark, quasi, 100, false)
+            .unwrap();
     r.tip_history.clear();
     let largest = reference.largest_deflection();
     eprintln!(

@@ -104,6 +104,34 @@ pub struct CorrectedGradients {
     pub e: Vec<SVector<f64, 6>>,
     /// Quadratic order only: Σ_j e_ij per particle, 1/m².
     pub ce: Vec<SVector<f64, 6>>,
+    /// Quadratic order only: the fit's weight ω_ij = V_j W(|X_ij|, h_i) per pair, 1.
+    pub om: Vec<f64>,
+    /// Quadratic order only: the fit as per-particle linear maps of the pair's rest
+    /// monomials z_ij = (X_ij, p₂(X_ij)) ([`pair_monomials`]): b_ij = ω_ij Kb_i z_ij
+    /// (rows of Kb_i, 3 × 9), so F_i = D_i Kb_iᵀ with D_i = Σ_j ω_ij (x_j − x_i) ⊗ z_ij.
+    pub kb: Vec<[[f64; 9]; 3]>,
+    /// Quadratic order only: e_ij = ω_ij Ke_i z_ij (rows of Ke_i, 6 × 9), so
+    /// H_i = D_i Ke_iᵀ.
+    pub ke: Vec<[[f64; 9]; 6]>,
+    /// Quadratic order only: Σ_j ω_ij z_ij per particle (c_i = Kb_i of it).
+    pub mz: Vec<[f64; 9]>,
+}
+
+/// The rest monomials z = (ξ, η, ζ, ξ², η², ζ², ξη, ηζ, ξζ) of an offset X (m, m²): the
+/// linear ones then [`quadratic_monomials`].
+#[inline(always)]
+pub fn pair_monomials(x: &Vec3<f64>) -> [f64; 9] {
+    [
+        x.x,
+        x.y,
+        x.z,
+        x.x * x.x,
+        x.y * x.y,
+        x.z * x.z,
+        x.x * x.y,
+        x.y * x.z,
+        x.x * x.z,
+    ]
 }
 
 impl CorrectedGradients {
@@ -135,8 +163,7 @@ impl CorrectedGradients {
             xr: vec![Vec3::zeros(); np],
             w: vec![0.0; np],
             c: vec![Vec3::zeros(); n],
-            e: Vec::new(),
-            ce: Vec::new(),
+            ..Default::default()
         };
         for i in 0..n {
             let h = nl.radius[i];
@@ -193,6 +220,10 @@ impl CorrectedGradients {
             c: vec![Vec3::zeros(); n],
             e: vec![SVector::zeros(); np],
             ce: vec![SVector::zeros(); n],
+            om: vec![0.0; np],
+            kb: vec![[[0.0; 9]; 3]; n],
+            ke: vec![[[0.0; 9]; 6]; n],
+            mz: vec![[0.0; 9]; n],
         };
         for i in 0..n {
             let h = nl.radius[i];
@@ -240,11 +271,50 @@ impl CorrectedGradients {
                     sinv += v * v.transpose() / lam;
                 }
             }
+            // The same weights as maps of the unscaled monomials z = (X, p₂(X)):
+            // e' = Ke' z ω with Ke' = [−S⁺ (A⁻¹B)ᵀ / h, S⁺ / h²], e = e' / h²,
+            // b = ω [A⁻¹ / h², 0] z − (A⁻¹B / h) e'.
+            let kep_x = -(sinv * ab.transpose()) * inv;
+            let kep_q = sinv * (inv * inv);
+            let mut kb = [[0.0; 9]; 3];
+            let mut ke = [[0.0; 9]; 6];
+            let ab_h = ab * inv;
+            for r in 0..6 {
+                for c in 0..3 {
+                    ke[r][c] = kep_x[(r, c)] * (inv * inv);
+                }
+                for c in 0..6 {
+                    ke[r][3 + c] = kep_q[(r, c)] * (inv * inv);
+                }
+            }
+            for r in 0..3 {
+                for c in 0..3 {
+                    let mut v = ainv[(r, c)] * (inv * inv);
+                    for m in 0..6 {
+                        v -= ab_h[(r, m)] * kep_x[(m, c)];
+                    }
+                    kb[r][c] = v;
+                }
+                for c in 0..6 {
+                    let mut v = 0.0;
+                    for m in 0..6 {
+                        v -= ab_h[(r, m)] * kep_q[(m, c)];
+                    }
+                    kb[r][3 + c] = v;
+                }
+            }
+            out.kb[i] = kb;
+            out.ke[i] = ke;
+            let mut mz = [0.0; 9];
             let mut c = Vec3::zeros();
             let mut ce = SVector::<f64, 6>::zeros();
             for p in nl.pairs(i) {
                 let j = nl.index[p] as usize;
                 let om = vol[j] * out.w[p];
+                out.om[p] = om;
+                for (m, z) in mz.iter_mut().zip(pair_monomials(&out.xr[p])) {
+                    *m += om * z;
+                }
                 let p1 = out.xr[p] * inv;
                 let p2 = quadratic_monomials(&p1);
                 let ep = sinv * (p2 - ab.transpose() * p1) * om;
@@ -258,6 +328,7 @@ impl CorrectedGradients {
             }
             out.c[i] = c;
             out.ce[i] = ce;
+            out.mz[i] = mz;
         }
         Ok(out)
     }
@@ -289,5 +360,63 @@ impl CorrectedGradients {
             }
         }
         Mat3::new(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbours::NeighbourRule;
+
+    /// The per-particle maps give the stored pair weights: b_ij = ω Kb z, e_ij = ω Ke z
+    /// and Σ ω z = mz, on a box whose surface, edge and corner stencils are one-sided
+    /// and, two particles thick along z, cannot resolve ζ² (a dropped direction).
+    #[test]
+    fn per_particle_maps_give_the_pair_weights() {
+        let mut x0 = Vec::new();
+        for i in 0..6 {
+            for j in 0..4 {
+                for k in 0..2 {
+                    x0.push(Vec3::new(i as f64, j as f64, k as f64) * 0.1);
+                }
+            }
+        }
+        let vol = vec![1e-3; x0.len()];
+        let nl = NeighbourLists::build(&x0, NeighbourRule::FixedRadius { h: 0.25 });
+        let cg = CorrectedGradients::build_with_order(
+            &x0,
+            &vol,
+            &nl,
+            KernelKind::CubicSpline,
+            GradientOrder::Quadratic,
+        )
+        .unwrap();
+        let (mut db, mut de, mut dm, mut scale) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for i in 0..x0.len() {
+            let mut mz = [0.0; 9];
+            for p in nl.pairs(i) {
+                let z = pair_monomials(&cg.xr[p]);
+                let om = cg.om[p];
+                assert_eq!(om, vol[nl.index[p] as usize] * cg.w[p]);
+                for (r, row) in cg.kb[i].iter().enumerate() {
+                    let v: f64 = row.iter().zip(&z).map(|(k, z)| k * z).sum::<f64>() * om;
+                    db = db.max((v - cg.b[p][r]).abs());
+                    scale = scale.max(cg.b[p][r].abs());
+                }
+                for (r, row) in cg.ke[i].iter().enumerate() {
+                    let v: f64 = row.iter().zip(&z).map(|(k, z)| k * z).sum::<f64>() * om;
+                    de = de.max((v - cg.e[p][r]).abs() / cg.e[p].norm().max(1e-300));
+                }
+                for (m, z) in mz.iter_mut().zip(z) {
+                    *m += om * z;
+                }
+            }
+            for (a, b) in mz.iter().zip(&cg.mz[i]) {
+                dm = dm.max((a - b).abs());
+            }
+        }
+        assert!(db < 1e-10 * scale, "b: {db} of {scale}");
+        assert!(de < 1e-10, "e: {de}");
+        assert!(dm < 1e-14, "mz: {dm}");
     }
 }

@@ -19,7 +19,9 @@ use rayon::prelude::*;
 
 use nalgebra::SMatrix;
 
-use crate::corrected_gradient::{quadratic_monomials, CorrectedGradients};
+use wide::f64x4;
+
+use crate::corrected_gradient::{pair_monomials, CorrectedGradients};
 use crate::history::History;
 use crate::kugelstadt2021_hourglass::{error_vector, error_vector_quadratic};
 use crate::neighbours::NeighbourLists;
@@ -60,6 +62,10 @@ pub struct Model {
     pub cg: CorrectedGradients,
     /// Hourglass pair weights w_ij, N/m (all zero when the control is off).
     pub hg: Vec<f64>,
+    /// Second-order gradient only: the per-particle factor c_i of the hourglass
+    /// weights w_ij = c_i ω_ij, N/m³ (see
+    /// [`crate::kugelstadt2021_hourglass::pair_weights`]); empty for the first order.
+    pub hg_scale: Vec<f64>,
     /// Whether any hourglass weight is non-zero.
     pub hg_on: bool,
     /// Material groups.
@@ -69,6 +75,9 @@ pub struct Model {
     pub b_tr: Vec<Vec3<f64>>,
     /// First-order hourglass control in moment form (filled by [`Model::prepare`]).
     pub hg_moments: HourglassMoments,
+    /// Second-order gradient: the fit weights ω_ij in the order of the transposed
+    /// graph (filled by [`Model::prepare`]).
+    pub om_tr: Vec<f64>,
 }
 
 /// The first-order hourglass terms rewritten with constant moments, so no pair loop
@@ -105,18 +114,20 @@ pub struct Fields {
     pub s: Vec<Mat3<f64>>,
     /// Internal force, N.
     pub force: Vec<Vec3<f64>>,
-    /// Quadratic gradient with hourglass control only: H_i = Σ_j (x_j − x_i) ⊗ e_ij,
-    /// the quadratic Taylor coefficients of the motion (1/m).
+    /// Second-order gradient: the quadratic Taylor coefficients of the motion,
+    /// H_i = Σ_j (x_j − x_i) ⊗ e_ij (1/m).
     pub hq: Vec<SMatrix<f64, 3, 6>>,
-    /// Quadratic gradient with hourglass control only: Q2_i = Σ_j h_ij ⊗ p₂(X_ij), N m.
-    pub s2: Vec<SMatrix<f64, 3, 6>>,
-    /// Second-order hourglass control: h_ij = w_ij ε_ij per pair (owner order), N.
-    pub h_pair: Vec<Vec3<f64>>,
-    /// Second-order hourglass control: Σ_j h_ij per particle, N.
-    pub h_sum: Vec<Vec3<f64>>,
+    /// Second-order gradient with hourglass control: the columns of
+    /// U_i = S_i Kb_i − c_i [F_i H_i] (3 × 9, one four-lane column per monomial), the
+    /// owner's part of every pair term of the gather.
+    pub ucol: Vec<[f64x4; 9]>,
+    /// Second-order gradient with hourglass control: the gather's own term of
+    /// particle i, Σ_j h_ij − S_i c_i, N.
+    pub own: Vec<Vec3<f64>>,
     /// First-order hourglass control: A_i = Σ_j x_ij ⊗ g_ij, N m.
     pub hg_a: Vec<Mat3<f64>>,
     /// First-order hourglass control: s_i = Σ_j w_ij x_ij, N; then Σ_j h_ij.
+    /// Second-order gradient: Σ_j ω_ij x_ij, m.
     pub hg_s: Vec<Vec3<f64>>,
 }
 
@@ -130,9 +141,8 @@ impl Fields {
             s: vec![Mat3::zeros(); n],
             force: vec![Vec3::zeros(); n],
             hq: Vec::new(),
-            s2: Vec::new(),
-            h_pair: Vec::new(),
-            h_sum: Vec::new(),
+            ucol: Vec::new(),
+            own: Vec::new(),
             hg_a: Vec::new(),
             hg_s: Vec::new(),
         }
@@ -165,6 +175,11 @@ impl Model {
         let nl = &self.nl;
         self.b_tr = nl.tr_pair.iter().map(|&q| self.cg.b[q as usize]).collect();
         self.hg_moments = HourglassMoments::default();
+        self.om_tr = if self.cg.quadratic() {
+            nl.tr_pair.iter().map(|&q| self.cg.om[q as usize]).collect()
+        } else {
+            Vec::new()
+        };
         if self.hg_on && !self.cg.quadratic() {
             let n = self.x0.len();
             let hm = &mut self.hg_moments;
@@ -198,33 +213,11 @@ impl Model {
     pub fn deformation(&self, x: &[Vec3<f64>], plastic: Option<&Plastic>, fields: &mut Fields) {
         let nl = &self.nl;
         let cg = &self.cg;
-        if self.hg_quadratic() {
-            let n = self.len();
-            fields.hq.resize(n, SMatrix::zeros());
-            fields.s2.resize(n, SMatrix::zeros());
-            fields
-                .hq
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(CHUNK)
-                .for_each(|(i, hq)| {
-                    let xi = x[i];
-                    let r = nl.pairs(i);
-                    // H = Σ_j (x_j − x_i) ⊗ e_ij, summed per component (plain arrays:
-                    // the generic 3×6 products do not vectorise).
-                    let mut h = [[0.0f64; 6]; 3];
-                    for (&j, e) in nl.index[r.clone()].iter().zip(&cg.e[r]) {
-                        let d = x[j as usize] - xi;
-                        for (a, row) in h.iter_mut().enumerate() {
-                            for (c, v) in row.iter_mut().enumerate() {
-                                *v += d[a] * e[c];
-                            }
-                        }
-                    }
-                    *hq = SMatrix::<f64, 3, 6>::from_fn(|a, c| h[a][c]);
-                });
+        if cg.quadratic() {
+            self.deformation_quadratic(x, plastic, fields);
+            return;
         }
-        if self.hg_on && !cg.quadratic() {
+        if self.hg_on {
             let n = self.len();
             fields.hg_a.resize(n, Mat3::zeros());
             fields.hg_s.resize(n, Vec3::zeros());
@@ -282,6 +275,68 @@ impl Model {
             .with_min_len(CHUNK)
             .for_each(|(i, (f, fe))| {
                 *f = cg.deformation_gradient(nl, x, i);
+                *fe = match plastic {
+                    Some(pl) => *f * pl.fp_inv[i],
+                    None => *f,
+                };
+            });
+    }
+
+    /// [`Model::deformation`] for the second-order gradient, in one pair loop per
+    /// particle: D_i = Σ_j ω_ij (x_j − x_i) ⊗ (z_ij, 1) (z_ij the rest monomials, from
+    /// the rest positions: no per-pair vector is read), then F_i = D_i Kb_iᵀ and
+    /// H_i = D_i Ke_iᵀ; the last column, Σ_j ω_ij x_ij, is kept for the hourglass term.
+    fn deformation_quadratic(
+        &self,
+        x: &[Vec3<f64>],
+        plastic: Option<&Plastic>,
+        fields: &mut Fields,
+    ) {
+        let nl = &self.nl;
+        let cg = &self.cg;
+        let x0 = &self.x0;
+        let n = self.len();
+        fields.hq.resize(n, SMatrix::zeros());
+        fields.hg_s.resize(n, Vec3::zeros());
+        fields
+            .f
+            .par_iter_mut()
+            .zip(fields.fe.par_iter_mut())
+            .zip(fields.hq.par_iter_mut())
+            .zip(fields.hg_s.par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(i, (((f, fe), hq), sw))| {
+                let (xi, x0i) = (x[i], x0[i]);
+                let r = nl.pairs(i);
+                let mut d = [f64x4::ZERO; 10];
+                for (&j, &om) in nl.index[r.clone()].iter().zip(&cg.om[r]) {
+                    let j = j as usize;
+                    let z = pair_monomials(&(x0[j] - x0i));
+                    let dj = x[j] - xi;
+                    let wd = f64x4::new([dj.x * om, dj.y * om, dj.z * om, 0.0]);
+                    for (dc, zc) in d.iter_mut().zip(z) {
+                        *dc += wd * f64x4::splat(zc);
+                    }
+                    d[9] += wd;
+                }
+                let cols = d.map(|v| v.to_array());
+                let (kb, ke) = (&cg.kb[i], &cg.ke[i]);
+                *f = Mat3::from_fn(|a, b| {
+                    let mut v = 0.0;
+                    for c in 0..9 {
+                        v += cols[c][a] * kb[b][c];
+                    }
+                    v
+                });
+                *hq = SMatrix::<f64, 3, 6>::from_fn(|a, m| {
+                    let mut v = 0.0;
+                    for c in 0..9 {
+                        v += cols[c][a] * ke[m][c];
+                    }
+                    v
+                });
+                *sw = Vec3::new(cols[9][0], cols[9][1], cols[9][2]);
                 *fe = match plastic {
                     Some(pl) => *f * pl.fp_inv[i],
                     None => *f,
@@ -435,9 +490,18 @@ impl Model {
             });
     }
 
-    /// [`Model::forces`] after the stress batch, with the quadratic hourglass residual
-    /// ε_ij = F_i X_ij + H_i p₂(X_ij) − x_ij (it vanishes on every quadratic motion the
-    /// stencil resolves, so real bending is not penalised).
+    /// [`Model::forces`] after the stress batch, for the second-order gradient with the
+    /// hourglass residual ε_ij = F_i X_ij + H_i p₂(X_ij) − x_ij (it vanishes on every
+    /// quadratic motion the stencil resolves, so real bending is not penalised).
+    ///
+    /// With G_i = [F_i H_i] the weighted least-squares fit of i's stencil and the
+    /// hourglass weights the fit's own (w_ij = c_i ω_ij), the residual is ω-orthogonal to
+    /// the fitted monomials, so Q_i = Σ_j h_ij ⊗ z_ij vanishes and the energy's gradient
+    /// is, with T_i = S_i Kb_i (so S_i b_ij = ω_ij T_i z_ij) and U_i = T_i − c_i G_i,
+    ///
+    /// −f_k = (Σ_j h_kj − T_k Σ_j ω_kj z_kj) + Σ_{i: k ∈ N(i)} ω_ik (U_i z_ik + c_i (x_k − x_i)),
+    ///
+    /// one 3 × 9 product per pair from the owner's U_i and the rest positions.
     fn forces_quadratic_hourglass(
         &self,
         x: &[Vec3<f64>],
@@ -446,107 +510,76 @@ impl Model {
     ) {
         let nl = &self.nl;
         let cg = &self.cg;
-        let hg = &self.hg;
         let vol = &self.quad;
+        let scale = &self.hg_scale;
+        let x0 = &self.x0;
         let n = self.len();
-        fields.h_pair.resize(nl.index.len(), Vec3::zeros());
-        fields.h_sum.resize(n, Vec3::zeros());
-        // The pair terms h_ij = w_ij ε_ij are computed once (stress pass, owner order)
-        // and read back by the gather: per chunk of CHUNK particles, the slice of
-        // h_pair holding their pairs.
-        let mut slices: Vec<&mut [Vec3<f64>]> = Vec::with_capacity(n.div_ceil(CHUNK));
-        let mut rest: &mut [Vec3<f64>] = &mut fields.h_pair;
-        for c0 in (0..n).step_by(CHUNK) {
-            let c1 = (c0 + CHUNK).min(n);
-            let (a, b) = rest.split_at_mut(nl.start[c1] - nl.start[c0]);
-            slices.push(a);
-            rest = b;
-        }
+        fields.ucol.resize(n, [f64x4::ZERO; 9]);
+        fields.own.resize(n, Vec3::zeros());
         let f = &fields.f;
         let hq = &fields.hq;
         let p = &fields.p;
-        slices
-            .into_par_iter()
-            .zip(fields.s.par_chunks_mut(CHUNK))
-            .zip(fields.s2.par_chunks_mut(CHUNK))
-            .zip(fields.h_sum.par_chunks_mut(CHUNK))
+        let sw = &fields.hg_s;
+        fields
+            .s
+            .par_iter_mut()
+            .zip(fields.ucol.par_iter_mut())
+            .zip(fields.own.par_iter_mut())
             .enumerate()
-            .for_each(|(c, (((hp, s), s2), hs))| {
-                let c0 = c * CHUNK;
-                let base = nl.start[c0];
-                for (t, ((s, s2), hs)) in s
-                    .iter_mut()
-                    .zip(s2.iter_mut())
-                    .zip(hs.iter_mut())
-                    .enumerate()
-                {
-                    let i = c0 + t;
-                    let mut si = p[i] * vol[i];
-                    if let Some(pl) = plastic {
-                        si *= pl.fp_inv[i].transpose();
-                    }
-                    let mut q2 = [[0.0f64; 6]; 3];
-                    let mut sum = Vec3::zeros();
-                    let xi = x[i];
-                    let (fi, hi) = (f[i], hq[i]);
-                    let r = nl.pairs(i);
-                    let out = &mut hp[r.start - base..r.end - base];
-                    for (((&j, xr), &w), h_out) in nl.index[r.clone()]
-                        .iter()
-                        .zip(&cg.xr[r.clone()])
-                        .zip(&hg[r])
-                        .zip(out.iter_mut())
-                    {
-                        let qm = quadratic_monomials(xr);
-                        // ε = F X + H p₂(X) − (x_j − x_i), per component.
-                        let d = x[j as usize] - xi;
-                        let mut h = Vec3::zeros();
-                        for a in 0..3 {
-                            let mut e =
-                                fi[(a, 0)] * xr.x + fi[(a, 1)] * xr.y + fi[(a, 2)] * xr.z - d[a];
-                            for c in 0..6 {
-                                e += hi[(a, c)] * qm[c];
-                            }
-                            h[a] = e * w;
-                        }
-                        *h_out = h;
-                        sum += h;
-                        si += h * xr.transpose();
-                        for (a, row) in q2.iter_mut().enumerate() {
-                            for (c, v) in row.iter_mut().enumerate() {
-                                *v += h[a] * qm[c];
-                            }
-                        }
-                    }
-                    *s = si;
-                    *s2 = SMatrix::<f64, 3, 6>::from_fn(|a, c| q2[a][c]);
-                    *hs = sum;
+            .with_min_len(CHUNK)
+            .for_each(|(i, ((s, u), own))| {
+                let mut si = p[i] * vol[i];
+                if let Some(pl) = plastic {
+                    si *= pl.fp_inv[i].transpose();
                 }
+                *s = si;
+                let (kb, mz, c) = (&cg.kb[i], &cg.mz[i], scale[i]);
+                let g = |a: usize, m: usize| {
+                    if m < 3 {
+                        f[i][(a, m)]
+                    } else {
+                        hq[i][(a, m - 3)]
+                    }
+                };
+                let mut own_t = [0.0f64; 3];
+                for (m, col) in u.iter_mut().enumerate() {
+                    let mut uc = [0.0f64; 4];
+                    for (a, v) in uc.iter_mut().take(3).enumerate() {
+                        let t =
+                            si[(a, 0)] * kb[0][m] + si[(a, 1)] * kb[1][m] + si[(a, 2)] * kb[2][m];
+                        // Σ_j h_ij − S_i c_i = c_i (G_i mz_i − Σ_j ω_ij x_ij) − T_i mz_i.
+                        own_t[a] += (c * g(a, m) - t) * mz[m];
+                        *v = t - c * g(a, m);
+                    }
+                    *col = f64x4::new(uc);
+                }
+                *own = Vec3::new(own_t[0], own_t[1], own_t[2]) - sw[i] * c;
             });
-        let s = &fields.s;
-        let s2 = &fields.s2;
-        let h_pair = &fields.h_pair;
-        let h_sum = &fields.h_sum;
+        let ucol = &fields.ucol;
+        let own = &fields.own;
+        let om_tr = &self.om_tr;
         fields
             .force
             .par_iter_mut()
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(k, out)| {
-                let mut grad = h_sum[k] - s[k] * cg.c[k] - s2[k] * cg.ce[k];
+                let (xk, x0k) = (x[k], x0[k]);
+                let o = own[k];
+                let mut grad = f64x4::new([o.x, o.y, o.z, 0.0]);
                 let r = nl.tr_start[k]..nl.tr_start[k + 1];
-                for (&q, &i) in nl.tr_pair[r.clone()].iter().zip(&nl.tr_owner[r]) {
-                    let (q, i) = (q as usize, i as usize);
-                    let (s2i, e) = (&s2[i], &cg.e[q]);
-                    let mut t = s[i] * cg.b[q] - h_pair[q];
-                    for a in 0..3 {
-                        for c in 0..6 {
-                            t[a] += s2i[(a, c)] * e[c];
-                        }
+                for (&i, &om) in nl.tr_owner[r.clone()].iter().zip(&om_tr[r]) {
+                    let i = i as usize;
+                    let z = pair_monomials(&(x0k - x0[i]));
+                    let d = xk - x[i];
+                    let mut v = f64x4::new([d.x, d.y, d.z, 0.0]) * f64x4::splat(scale[i]);
+                    for (uc, zc) in ucol[i].iter().zip(z) {
+                        v += *uc * f64x4::splat(zc);
                     }
-                    grad += t;
+                    grad += v * f64x4::splat(om);
                 }
-                *out = -grad;
+                let g = grad.to_array();
+                *out = -Vec3::new(g[0], g[1], g[2]);
             });
     }
 

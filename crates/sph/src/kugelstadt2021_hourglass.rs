@@ -17,7 +17,9 @@
 //!
 //! with α the user's weight, M_i the P-wave modulus of i's material, and
 //! ω_ij = W_ij / Σ_k V_k W_ik the kernel normalised over i's stencil (so the weight means
-//! the same for any kernel and near surfaces). ε_ij is linear in x and vanishes for every
+//! the same for any kernel and near surfaces). With the second-order gradient the
+//! weights are the fit's own, scaled so that Σ_j w_ij |X_ij|² = α M_i V_i as above
+//! ([`pair_weights`]). ε_ij is linear in x and vanishes for every
 //! affine motion (rigid ones included), so E_hg is a constant positive semi-definite
 //! quadratic form: its exact gradient, F_i's dependence on x included, enters the forces,
 //! and its constant Hessian enters Newton unchanged.
@@ -35,19 +37,46 @@ use deform_core::Vec3;
 use crate::corrected_gradient::CorrectedGradients;
 use crate::neighbours::NeighbourLists;
 
-/// Per-pair weights w_ij of the hourglass energy, N/m (α M V V / |X|², with ω of 1/m³).
+/// Per-pair weights w_ij of the hourglass energy, N/m, and for the quadratic order the
+/// per-particle factor c_i with w_ij = c_i ω_ij (empty for the linear order).
+///
+/// Linear order: w_ij = α M_i V_i V_j ω_ij / |X_ij|² (ω of 1/m³, normalised over the
+/// stencil). Quadratic order: the fit's own weights ω_ij = V_j W_ij scaled per particle,
+/// w_ij = c_i ω_ij with c_i = α M_i V_i / Σ_j ω_ij |X_ij|², so that Σ_j w_ij |X_ij|² =
+/// α M_i V_i as for the linear order. With the weights of the least-squares fit, the
+/// residual ε_ij is ω-orthogonal to every monomial the fit uses, Q_i = Σ_j h_ij ⊗ z_ij
+/// vanishes, and the gradient of E_hg is the pair terms alone (see [`crate::forces`]).
 pub fn pair_weights(
     nl: &NeighbourLists,
     cg: &CorrectedGradients,
     vol: &[f64],
     modulus: &[f64],
     alpha: f64,
-) -> Vec<f64> {
+) -> (Vec<f64>, Vec<f64>) {
     let mut w = vec![0.0; nl.index.len()];
+    let mut scale = Vec::new();
+    if cg.quadratic() {
+        scale = vec![0.0; nl.len()];
+    }
     if alpha == 0.0 {
-        return w;
+        return (w, scale);
     }
     for i in 0..nl.len() {
+        if cg.quadratic() {
+            let moment: f64 = nl
+                .pairs(i)
+                .map(|p| cg.om[p] * cg.xr[p].norm_squared())
+                .sum();
+            if moment <= 0.0 {
+                continue;
+            }
+            let c = alpha * modulus[i] * vol[i] / moment;
+            scale[i] = c;
+            for p in nl.pairs(i) {
+                w[p] = c * cg.om[p];
+            }
+            continue;
+        }
         let norm: f64 = nl
             .pairs(i)
             .map(|p| vol[nl.index[p] as usize] * cg.w[p])
@@ -61,7 +90,7 @@ pub fn pair_weights(
             w[p] = alpha * modulus[i] * vol[i] * vol[j] * (cg.w[p] / norm) / r2;
         }
     }
-    w
+    (w, scale)
 }
 
 /// ε_ij = F_i X_ij − x_ij for every pair of i.

@@ -327,7 +327,7 @@ impl SphSolver {
         let nl = NeighbourLists::build(&x0, rule);
         let cg =
             CorrectedGradients::build_with_order(&x0, &vol, &nl, params.kernel, params.gradient)?;
-        let hg = pair_weights(&nl, &cg, &vol, &modulus, params.hourglass);
+        let (hg, hg_scale) = pair_weights(&nl, &cg, &vol, &modulus, params.hourglass);
         let hg_on = params.hourglass > 0.0;
         let mut model = Model {
             x0: x0.clone(),
@@ -337,10 +337,12 @@ impl SphSolver {
             nl,
             cg,
             hg,
+            hg_scale,
             hg_on,
             groups,
             b_tr: Vec::new(),
             hg_moments: Default::default(),
+            om_tr: Vec::new(),
         };
 
         // Kinematics.
@@ -362,6 +364,9 @@ impl SphSolver {
                     model.quad[i] = 0.0;
                     for p in model.nl.pairs(i) {
                         model.hg[p] = 0.0;
+                    }
+                    if let Some(c) = model.hg_scale.get_mut(i) {
+                        *c = 0.0;
                     }
                 }
             }

@@ -18,7 +18,7 @@ fn lcg(s: &mut u64) -> f64 {
 #[test]
 fn forces_are_minus_energy_gradient() {
     use deform_sph::corrected_gradient::GradientOrder::{Linear, Quadratic};
-    for (kernel, support, hg, gradient) in [
+    for (case, (kernel, support, hg, gradient)) in [
         (KernelKind::CubicSpline, Support::Spacings(2.0), 0.0, Linear),
         (KernelKind::CubicSpline, Support::Spacings(2.0), 0.5, Linear),
         (KernelKind::Cosine, Support::Spacings(1.8), 0.3, Linear),
@@ -43,8 +43,20 @@ fn forces_are_minus_energy_gradient() {
             0.5,
             Quadratic,
         ),
-    ] {
-        let set = ParticleSet::lattice([0.0; 3], [0.3, 0.2, 0.2], 0.1, Centering::Node).unwrap();
+        // Two layers thick: the quadratic fit cannot resolve ζ² and drops it, so the
+        // hourglass residual's orthogonality holds only on the monomials it keeps.
+        (
+            KernelKind::CubicSpline,
+            Support::Spacings(2.5),
+            0.7,
+            Quadratic,
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let top = if case == 6 { 0.1 } else { 0.2 };
+        let set = ParticleSet::lattice([0.0; 3], [0.3, 0.2, top], 0.1, Centering::Node).unwrap();
         let params = SphParams {
             kernel,
             support,

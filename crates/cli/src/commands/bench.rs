@@ -229,7 +229,7 @@ pub fn run(args: BenchArgs) -> Result<(), CliError> {
         let (bar_md, bar_json) = sph_bench::bar4000_table(&mut progress);
         let _ = write!(
             sph_md,
-            "## SPH: cantilever of docs/reference-cases.md (7800 particles, 2 threads)\n\n{cant_md}\n## SPH: implicit vs explicit on the 4000-particle bar (0.2 N, 20 s)\n\n{bar_md}\n"
+            "## SPH: cantilever of docs/reference-cases.md (first order 7800 particles, second order 6900; 2 threads)\n\n{cant_md}\n## SPH: implicit vs explicit on the 4000-particle bar (0.2 N, 20 s)\n\n{bar_md}\n"
         );
         println!("{sph_md}");
         sph_json = serde_json::json!({ "cantilever": cant_json, "bar4000_20s": bar_json });

@@ -6,7 +6,8 @@
 use std::fmt::Write as _;
 
 use super::sph_studies::{
-    bar4000, bar_wave, cantilever_run, cantilever_solver_error, cantilever_speed,
+    bar4000, bar_wave, cantilever_run, cantilever_solver_error, cantilever_speed_with,
+    cantilever_static_tip, FEM_STATIC_TIP,
 };
 use deform_sph::{Integrator, KernelKind, NewtonParams, NonlinearMethod};
 
@@ -86,9 +87,9 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| integrator | dt (s) | timed steps | ns per particle-step | wall s per simulated s | Newton iterations per step | factorisations per step | tip deflection at the end (m) | largest tip deviation from the converged trajectory / largest deflection | linear solver |"
+        "| discretisation | integrator | dt (s) | timed steps | ns per particle-step | wall s per simulated s | Newton iterations per step | factorisations per step | tip deflection at the end (m) | largest tip deviation from the converged trajectory / largest deflection | linear solver |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     let mut json = Vec::new();
     let quasi = |tolerance| NewtonParams {
         method: NonlinearMethod::QuasiNewton,
@@ -99,8 +100,9 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
         reuse_factor: true,
         ..Default::default()
     };
-    for (name, integrator, dt, steps, newton) in [
+    for (second, name, integrator, dt, steps, newton) in [
         (
+            false,
             "symplectic-euler",
             Integrator::SymplecticEuler,
             1e-4,
@@ -108,6 +110,15 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             None,
         ),
         (
+            true,
+            "symplectic-euler",
+            Integrator::SymplecticEuler,
+            1e-4,
+            200usize,
+            None,
+        ),
+        (
+            false,
             "newmark (reused factor)",
             Integrator::Newmark,
             2e-3,
@@ -115,6 +126,7 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             Some(reuse),
         ),
         (
+            false,
             "newmark",
             Integrator::Newmark,
             2e-3,
@@ -122,6 +134,7 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             Some(NewtonParams::default()),
         ),
         (
+            false,
             "newmark (quasi-Newton, tolerance 0.01)",
             Integrator::Newmark,
             2e-3,
@@ -129,6 +142,15 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             Some(quasi(0.01)),
         ),
         (
+            false,
+            "backward-euler (quasi-Newton, tolerance 0.1)",
+            Integrator::BackwardEuler,
+            2e-3,
+            500,
+            Some(quasi(0.1)),
+        ),
+        (
+            true,
             "backward-euler (quasi-Newton, tolerance 0.1)",
             Integrator::BackwardEuler,
             2e-3,
@@ -136,22 +158,25 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             Some(quasi(0.1)),
         ),
     ] {
-        progress(&format!("cantilever {name} dt {dt}"));
+        let disc = discretisation(second);
+        progress(&format!("cantilever {disc} {name} dt {dt}"));
         let quasi = newton
             .as_ref()
             .is_some_and(|n| n.method == NonlinearMethod::QuasiNewton);
         let result = match newton {
-            Some(n) if quasi => cantilever_solver_error(integrator, n, steps)
+            Some(n) if quasi => cantilever_solver_error(integrator, n, steps, second)
                 .map(|(r, reference, dev)| (r, Some(dev / reference.largest_deflection()))),
-            Some(n) => cantilever_run(integrator, dt, 5, steps, n, false, 0.1).map(|r| (r, None)),
-            None => cantilever_speed(integrator, dt, steps, false).map(|r| (r, None)),
+            Some(n) => cantilever_run(integrator, dt, 5, steps, n, second, 0.1).map(|r| (r, None)),
+            None => {
+                cantilever_speed_with(integrator, dt, steps, false, second, 0.1).map(|r| (r, None))
+            }
         };
         match result {
             Ok((r, deviation)) => {
                 let dev = deviation.map_or("—".to_string(), |d| format!("{:.3} %", d * 100.0));
                 let _ = writeln!(
                     md,
-                    "| {name} | {dt:e} | {steps} | {:.0} | {:.2} | {:.2} | {:.2} | {:.5} | {dev} | {} |",
+                    "| {disc} | {name} | {dt:e} | {steps} | {:.0} | {:.2} | {:.2} | {:.2} | {:.5} | {dev} | {} |",
                     r.ns_per_particle_step,
                     r.wall_per_simulated_s,
                     r.newton_per_step,
@@ -160,6 +185,7 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
                     r.linear
                 );
                 json.push(serde_json::json!({
+                    "discretisation": disc,
                     "integrator": name, "dt": dt, "steps": steps,
                     "ns_per_particle_step": r.ns_per_particle_step,
                     "wall_s_per_simulated_s": r.wall_per_simulated_s,
@@ -172,12 +198,48 @@ pub fn cantilever_table(progress: &mut dyn FnMut(&str)) -> (String, serde_json::
             Err(e) => {
                 let _ = writeln!(
                     md,
-                    "| {name} | {dt:e} | {steps} | failed: {e} | | | | | | |"
+                    "| {disc} | {name} | {dt:e} | {steps} | failed: {e} | | | | | | |"
                 );
             }
         }
     }
+    let _ = writeln!(md);
+    let _ = writeln!(
+        md,
+        "| discretisation | static tip deflection (m) | against 3D FEM ({FEM_STATIC_TIP} m) | wall s of the static solve |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|");
+    for second in [false, true] {
+        let disc = discretisation(second);
+        progress(&format!("cantilever {disc} static tip"));
+        match cantilever_static_tip(second) {
+            Ok((tip, wall)) => {
+                let rel = tip / FEM_STATIC_TIP - 1.0;
+                let _ = writeln!(
+                    md,
+                    "| {disc} | {tip:.4} | {:+.2} % | {wall:.1} |",
+                    rel * 100.0
+                );
+                json.push(serde_json::json!({
+                    "discretisation": disc, "static_tip_m": tip,
+                    "static_tip_error_relative": rel, "static_wall_s": wall,
+                }));
+            }
+            Err(e) => {
+                let _ = writeln!(md, "| {disc} | failed: {e} | | |");
+            }
+        }
+    }
     (md, serde_json::Value::Array(json))
+}
+
+/// The name of a cantilever discretisation in the tables.
+fn discretisation(second_order: bool) -> &'static str {
+    if second_order {
+        "second order, face clamp (6900 particles)"
+    } else {
+        "first order (7800 particles)"
+    }
 }
 
 /// Implicit vs explicit on the 4000-particle bar (0.2 N, ε0 = 0.002), 20 s simulated

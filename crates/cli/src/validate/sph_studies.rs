@@ -11,8 +11,8 @@ use deform_core::Material;
 
 use deform_sph::corrected_gradient::GradientOrder;
 use deform_sph::{
-    BodySpec, Boundary, Centering, Integrator, NewtonParams, ParticleSet, Probe, Region, SphError,
-    SphParams, SphSolver, Support,
+    BodySpec, Boundary, Centering, Integrator, NewtonParams, NonlinearMethod, ParticleSet, Probe,
+    Region, SphError, SphParams, SphSolver, Support,
 };
 
 fn law(name: &str, e: f64, nu: f64) -> Result<Arc<dyn Material<f64>>, SphError> {
@@ -256,12 +256,12 @@ impl BeamSetup {
         }
     }
 
-    /// Second order: quadratic MLS gradient over 2.5 spacings, face-corrected
-    /// quadrature, energy over the free material only (clamp plane at x = 0).
+    /// Second order: quadratic MLS gradient over [`SECOND_ORDER_SUPPORT`] spacings,
+    /// face-corrected quadrature, the clamp by one node layer on the face x = 0.
     pub fn second_order(hourglass: f64) -> Self {
         Self {
             gradient: GradientOrder::Quadratic,
-            support: 2.5,
+            support: SECOND_ORDER_SUPPORT,
             corrected_quadrature: true,
             fixed_energy: true,
             face_clamp: true,
@@ -444,7 +444,118 @@ pub fn cantilever_speed_with(
     cantilever_run(integrator, dt, 5, steps, newton, second_order, hourglass)
 }
 
-/// The reference cantilever (docs/reference-cases.md) with Newton settings `newton`: `warmup` untimed steps, then
+/// The reference cantilever of docs/reference-cases.md (3.4 m free span, 0.5 × 0.5 m
+/// section at 0.05 m spacing, neo-Hookean E = 5e6 Pa, ν = 0.33, ρ = 1000, gravity):
+///
+/// * first order (`second_order` false): 78 × 10 × 10 cell-centred particles, the 10
+///   layers behind x = 0 fixed, Bonet–Lok gradient over 2 spacings, lattice volumes
+///   (7800 particles; the clamp acts between the layers at x = −dx/2 and +dx/2, and the
+///   probe's last layer lies at x = 3.375 m, half a spacing inside the free face);
+/// * second order: node-centred along the beam, the layer on the clamped face x = 0
+///   fixed and nothing behind it, the last layer on the free face x = 3.4 m, quadratic
+///   gradient over 2.05 spacings, face-corrected quadrature (69 × 10 × 10 = 6900
+///   particles).
+///
+/// `damping` is the mass-proportional damping, 1/s.
+pub fn cantilever_solver(
+    integrator: Integrator,
+    newton: NewtonParams,
+    second_order: bool,
+    hourglass: f64,
+    damping: f64,
+) -> Result<SphSolver, SphError> {
+    let (lo, along) = if second_order {
+        (0.0, Centering::Node)
+    } else {
+        (-0.5, Centering::Cell)
+    };
+    let set = ParticleSet::lattice_general(
+        [lo, 0.0, 0.0],
+        [3.4, 0.5, 0.5],
+        [0.05; 3],
+        [along, Centering::Cell, Centering::Cell],
+        second_order,
+    )?;
+    let mut params = SphParams {
+        integrator,
+        gravity: [0.0, -9.81, 0.0],
+        damping,
+        ..Default::default()
+    };
+    if second_order {
+        params.gradient = GradientOrder::Quadratic;
+        params.support = Support::Spacings(SECOND_ORDER_SUPPORT);
+    }
+    params.hourglass = hourglass;
+    params.newton = newton;
+    let (fix, probe) = if second_order {
+        (1e-9, 3.4 - 0.0125)
+    } else {
+        (0.0, 3.35)
+    };
+    SphSolver::new(
+        vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
+        params,
+        fixed_free(fix, probe),
+    )
+}
+
+/// The static tip deflection of the reference cantilever by converged 3D finite
+/// elements (20-node hexahedra, neo-Hookean, area mean over the free face), m
+/// (docs/reference-cases.md).
+pub const FEM_STATIC_TIP: f64 = -1.3860;
+
+/// The support of the second-order discretisation, spacings: the 3 × 3 × 3 stencil plus
+/// the six neighbours two spacings away along the axes (32 neighbours inside the body),
+/// the smallest set that gives a surface particle three levels along its normal, so
+/// that its fit resolves the square of that coordinate.
+pub const SECOND_ORDER_SUPPORT: f64 = 2.05;
+
+/// The static tip deflection of the [`cantilever_solver`] beam: the mean y displacement
+/// of the free end's layer at rest, m, and the wall time, s. Backward Euler steps of
+/// 0.05 s (the quasi-Newton solver to 1e−3) with mass-proportional damping 6/s, about
+/// critical for the first bending mode (0.49 Hz), until the tip has stayed within
+/// 1e−5 m over the last 2 s (a period and more, so a turning point of the decaying swing
+/// does not pass for rest), or 30 s of simulated time.
+pub fn cantilever_static_tip(second_order: bool) -> Result<(f64, f64), SphError> {
+    let newton = NewtonParams {
+        method: NonlinearMethod::QuasiNewton,
+        tolerance: 1e-3,
+        max_iterations: 200,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .build()
+        .map_err(|e| SphError::Scene(format!("cannot start the worker threads: {e}")))?;
+    pool.install(move || {
+        let mut s = cantilever_solver(Integrator::BackwardEuler, newton, second_order, 0.1, 6.0)?;
+        let mut r = Vec::new();
+        s.probe_readings(&mut r);
+        let y0 = r[0].position[1];
+        let window = 40;
+        let mut tips = Vec::new();
+        while s.time() < 30.0 {
+            s.step(0.05).map_err(|e| SphError::Scene(e.to_string()))?;
+            s.probe_readings(&mut r);
+            tips.push(r[0].position[1] - y0);
+            if tips.len() > window {
+                let last = &tips[tips.len() - window..];
+                let (lo, hi) = last
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+                        (a.min(t), b.max(t))
+                    });
+                if hi - lo < 1e-5 {
+                    break;
+                }
+            }
+        }
+        Ok((*tips.last().unwrap_or(&0.0), start.elapsed().as_secs_f64()))
+    })
+}
+
+/// The reference cantilever ([`cantilever_solver`]) with Newton settings `newton`: `warmup` untimed steps, then
 /// `steps` timed ones (the first-order discretisation unless `second_order`). It runs
 /// inside a pool of the default size (the machine's cores) as `deform run` does, so the
 /// calling thread is one of the workers and shares each parallel loop instead of
@@ -462,29 +573,7 @@ pub fn cantilever_run(
         .build()
         .map_err(|e| SphError::Scene(format!("cannot start the worker threads: {e}")))?;
     pool.install(move || {
-        let set = ParticleSet::lattice_general(
-            [-0.5, 0.0, 0.0],
-            [3.4, 0.5, 0.5],
-            [0.05; 3],
-            [Centering::Cell; 3],
-            second_order,
-        )?;
-        let mut params = SphParams {
-            integrator,
-            gravity: [0.0, -9.81, 0.0],
-            ..Default::default()
-        };
-        if second_order {
-            params.gradient = GradientOrder::Quadratic;
-            params.support = Support::Spacings(2.5);
-        }
-        params.hourglass = hourglass;
-        params.newton = newton;
-        let mut s = SphSolver::new(
-            vec![body(set, law("neo-hookean", 5e6, 0.33)?, 1000.0, None)],
-            params,
-            fixed_free(0.0, 3.35),
-        )?;
+        let mut s = cantilever_solver(integrator, newton, second_order, hourglass, 0.0)?;
         let mut r = Vec::new();
         s.probe_readings(&mut r);
         let y0 = r[0].position[1];
@@ -548,15 +637,16 @@ pub fn cantilever_solver_error(
     integrator: Integrator,
     newton: NewtonParams,
     steps: usize,
+    second_order: bool,
 ) -> Result<(CantileverSpeed, CantileverSpeed, f64), SphError> {
-    let run = cantilever_run(integrator, 2e-3, 5, steps, newton, false, 0.1)?;
+    let run = cantilever_run(integrator, 2e-3, 5, steps, newton, second_order, 0.1)?;
     let reference = NewtonParams {
         tolerance: 1e-7,
         max_iterations: 100,
-        method: deform_sph::implicit::NonlinearMethod::QuasiNewton,
+        method: NonlinearMethod::QuasiNewton,
         ..Default::default()
     };
-    let reference = cantilever_run(integrator, 2e-3, 5, steps, reference, false, 0.1)?;
+    let reference = cantilever_run(integrator, 2e-3, 5, steps, reference, second_order, 0.1)?;
     let deviation = run
         .tip_history
         .iter()
