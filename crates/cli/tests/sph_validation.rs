@@ -66,6 +66,34 @@ fn cantilever_static_tip_within_one_percent_of_fem() {
     assert!(rel.abs() < 0.01, "{tip} m: {:+.2} %", rel * 100.0);
 }
 
+/// `scenes/cantilever_second_order.toml` is the discretisation the static-tip figure
+/// was measured on: the same rest positions and, on a bent configuration, the same
+/// internal forces bit for bit as `cantilever_solver(.., second_order = true, ..)`.
+#[test]
+fn second_order_scene_is_the_study_discretisation() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/cantilever_second_order.toml");
+    let scene = deform_scene::Scene::load(&path).unwrap();
+    let mut from_scene = deform_sph::scene::build(&scene, &deform_materials::registry()).unwrap();
+    let mut study = cantilever_solver(
+        Integrator::BackwardEuler,
+        NewtonParams::default(),
+        true,
+        0.1,
+        0.0,
+    )
+    .unwrap();
+    assert_eq!(from_scene.rest_positions(), study.rest_positions());
+    let bent: Vec<deform_core::Vec3<f64>> = study
+        .rest_positions()
+        .iter()
+        .map(|p| p + deform_core::Vec3::new(-0.01 * p.x * p.y, -0.02 * p.x * p.x, 0.003 * p.z))
+        .collect();
+    from_scene.set_positions(&bent).unwrap();
+    study.set_positions(&bent).unwrap();
+    assert_eq!(from_scene.internal_forces(), study.internal_forces());
+}
+
 #[test]
 #[ignore = "long study: the convergence table of docs/sph.md (first and second order, 2…5 across)"]
 fn cantilever_convergence_table() {

@@ -37,6 +37,7 @@ fn sph_scenes_build_and_step() {
         "clamped_bar_bend.toml",
         "cantilever.toml",
         "cantilever_backward_euler.toml",
+        "cantilever_second_order.toml",
     ] {
         let scene = load(name);
         let mut s =
@@ -59,7 +60,9 @@ fn sph_scenes_build_and_step() {
         if name.starts_with("clamped") {
             assert_eq!(s.particle_count(), 1275);
         }
-        if name.starts_with("cantilever") {
+        if name == "cantilever_second_order.toml" {
+            assert_eq!(s.particle_count(), 6900);
+        } else if name.starts_with("cantilever") {
             assert_eq!(s.particle_count(), 7800);
         }
     }
