@@ -97,3 +97,11 @@ pub enum Contact {
     /// steps (and an external force in explicit ones).
     Penalty,
 }
+
+/// How a particle moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kinematic {
+    Free,
+    Fixed,
+    Prescribed(u32),
+}

@@ -28,7 +28,6 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod boundary;
-pub mod checkpoint;
 pub mod corrected_gradient;
 pub mod error;
 pub mod forces;
@@ -37,7 +36,9 @@ pub mod implicit;
 pub mod kernel;
 pub mod kugelstadt2021_hourglass;
 pub mod neighbours;
+pub mod params;
 pub mod particles;
+mod penalty;
 pub mod scene;
 pub mod solver;
 
@@ -46,4 +47,5 @@ pub use error::SphError;
 pub use implicit::{LinearSolver, NewtonParams, NewtonStats, NonlinearMethod};
 pub use kernel::KernelKind;
 pub use particles::{Centering, ParticleSet};
+pub use solver::checkpoint;
 pub use solver::{BodySpec, Boundary, Integrator, SphParams, SphSolver, StepStats, Support};

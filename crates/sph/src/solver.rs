@@ -12,135 +12,19 @@ use rayon::prelude::*;
 
 use deform_core::collider::Collider;
 
-use crate::boundary::{Contact, Load, Prescribed, Probe, Region};
-use crate::corrected_gradient::{CorrectedGradients, GradientOrder};
+use crate::boundary::{Contact, Kinematic, Load, Prescribed, Probe, Region};
+use crate::corrected_gradient::CorrectedGradients;
 use crate::error::SphError;
 use crate::forces::{Fields, Group, Model, Plastic};
 use crate::history::History;
-use crate::implicit::{ImplicitState, NewtonParams, NewtonStats};
-use crate::kernel::KernelKind;
+use crate::implicit::{self, ImplicitState, NewtonStats, Problem};
 use crate::kugelstadt2021_hourglass::pair_weights;
 use crate::neighbours::{closest_distances, NeighbourLists, NeighbourRule};
+pub use crate::params::{Integrator, SphParams, Support};
 use crate::particles::ParticleSet;
+use crate::penalty::{self, PenaltyContact, PenaltyTerm};
 
-/// Time integrator.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Integrator {
-    /// Explicit symplectic Euler: v ← v + dt M⁻¹ f(x), x ← x + dt v (CFL-limited dt).
-    #[default]
-    SymplecticEuler,
-    /// Implicit backward Euler by Newton on the incremental potential (damps).
-    BackwardEuler,
-    /// Implicit Newmark average acceleration (β = ¼, γ = ½) by Newton on the same
-    /// potential with weight 1/(β dt²) (no numerical damping).
-    Newmark,
-    /// The source report's linearised implicit scheme (its eq. 12): backward Euler with
-    /// exactly one Newton solve per step and no line search.
-    Linearised,
-}
-
-impl Integrator {
-    /// Scene name: `symplectic-euler`, `backward-euler`, `newmark`, `linearised`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Integrator::SymplecticEuler => "symplectic-euler",
-            Integrator::BackwardEuler => "backward-euler",
-            Integrator::Newmark => "newmark",
-            Integrator::Linearised => "linearised",
-        }
-    }
-
-    /// Parses a scene name (`explicit` is an alias of `symplectic-euler`).
-    pub fn from_name(s: &str) -> Option<Self> {
-        match s {
-            "symplectic-euler" | "explicit" => Some(Integrator::SymplecticEuler),
-            "backward-euler" => Some(Integrator::BackwardEuler),
-            "newmark" => Some(Integrator::Newmark),
-            "linearised" | "linearized" => Some(Integrator::Linearised),
-            _ => None,
-        }
-    }
-
-    /// Whether the integrator solves a nonlinear system per step.
-    pub fn is_implicit(self) -> bool {
-        self != Integrator::SymplecticEuler
-    }
-}
-
-/// How the support of each particle is chosen.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Support {
-    /// A fixed radius, m.
-    Radius(f64),
-    /// A fixed radius of `k` × the median closest-neighbour distance.
-    Spacings(f64),
-    /// The source report's rule (τ = `factor` × closest distance, h = `h_factor` × farthest
-    /// neighbour), per particle.
-    Report {
-        /// 4.5 in the report.
-        factor: f64,
-        /// 1.01 in the report.
-        h_factor: f64,
-    },
-}
-
-impl Default for Support {
-    fn default() -> Self {
-        Support::Spacings(2.0)
-    }
-}
-
-/// Solver knobs.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SphParams {
-    /// Smoothing kernel (default cubic spline).
-    pub kernel: KernelKind,
-    /// Support rule (default 2 spacings).
-    pub support: Support,
-    /// Hourglass weight α (dimensionless; 0 turns the control off). Default 0.1.
-    pub hourglass: f64,
-    /// Integrator.
-    pub integrator: Integrator,
-    /// Gravity, m/s².
-    pub gravity: [f64; 3],
-    /// Mass-proportional damping coefficient c (force −c m v), 1/s.
-    pub damping: f64,
-    /// CFL number of the explicit stable step: dt ≤ cfl × spacing / (c + |v|max).
-    pub cfl: f64,
-    /// Newton settings of the implicit integrators.
-    pub newton: NewtonParams,
-    /// How colliders act (default projection).
-    pub contact: Contact,
-    /// Penalty stiffness per particle, N/m (0: 10 × P-wave modulus × spacing).
-    pub penalty_stiffness: f64,
-    /// Consistency of the corrected gradient (default linear; quadratic needs a support
-    /// above two spacings, 2.5 recommended, see [`crate::corrected_gradient`]).
-    pub gradient: GradientOrder,
-    /// Whether fixed particles carry elastic energy (default true). False: the fixed
-    /// particles only impose the displacement through the free particles' stencils and
-    /// the energy integrates over the free material alone, so the clamp plane is where
-    /// the free lattice cells begin (a clamp layer behind x = 0 then clamps at x = 0).
-    pub fixed_energy: bool,
-}
-
-impl Default for SphParams {
-    fn default() -> Self {
-        Self {
-            kernel: KernelKind::CubicSpline,
-            support: Support::default(),
-            hourglass: 0.1,
-            integrator: Integrator::SymplecticEuler,
-            gravity: [0.0; 3],
-            damping: 0.0,
-            cfl: 0.4,
-            newton: NewtonParams::default(),
-            contact: Contact::Projection,
-            penalty_stiffness: 0.0,
-            gradient: GradientOrder::Linear,
-            fixed_energy: true,
-        }
-    }
-}
+pub mod checkpoint;
 
 /// One body: particles of one material.
 #[derive(Clone)]
@@ -184,14 +68,6 @@ pub struct Boundary {
     pub velocity_profile: Option<(usize, usize, f64, f64, f64)>,
 }
 
-/// How a particle moves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Kinematic {
-    Free,
-    Fixed,
-    Prescribed(u32),
-}
-
 /// Counters of the last step (implicit solves).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepStats {
@@ -207,31 +83,31 @@ pub struct StepStats {
 
 /// The total-Lagrangian SPH solid solver.
 pub struct SphSolver {
-    pub(crate) params: SphParams,
-    pub(crate) model: Model,
-    pub(crate) x: Vec<Vec3<f64>>,
-    pub(crate) v: Vec<Vec3<f64>>,
+    params: SphParams,
+    model: Model,
+    x: Vec<Vec3<f64>>,
+    v: Vec<Vec3<f64>>,
     /// Acceleration of the last step (Newmark), m/s².
-    pub(crate) a: Vec<Vec3<f64>>,
-    pub(crate) fields: Fields,
-    pub(crate) plastic: Option<Plastic>,
+    a: Vec<Vec3<f64>>,
+    fields: Fields,
+    plastic: Option<Plastic>,
     /// History rows of laws with a history (`history.rs`); `None` without such a law.
-    pub(crate) history: Option<History>,
-    pub(crate) kin: Vec<Kinematic>,
-    pub(crate) prescribed: Vec<Prescribed>,
-    pub(crate) loads: Vec<(Vec<usize>, Vec<f64>, Load)>,
-    pub(crate) probes: Vec<(String, Vec<usize>)>,
-    pub(crate) colliders: Vec<Collider>,
-    pub(crate) collider_force: Vec<Vec3<f64>>,
-    pub(crate) f_ext: Vec<Vec3<f64>>,
-    pub(crate) time: f64,
+    history: Option<History>,
+    kin: Vec<Kinematic>,
+    prescribed: Vec<Prescribed>,
+    loads: Vec<(Vec<usize>, Vec<f64>, Load)>,
+    probes: Vec<(String, Vec<usize>)>,
+    colliders: Vec<Collider>,
+    collider_force: Vec<Vec3<f64>>,
+    f_ext: Vec<Vec3<f64>>,
+    time: f64,
     /// End time of the step being taken, s.
-    pub(crate) time_next: f64,
-    pub(crate) spacing: f64,
-    pub(crate) wave_speed: f64,
-    pub(crate) forces_valid: bool,
-    pub(crate) implicit: Option<ImplicitState>,
-    pub(crate) stats: StepStats,
+    time_next: f64,
+    spacing: f64,
+    wave_speed: f64,
+    forces_valid: bool,
+    implicit: Option<ImplicitState>,
+    stats: StepStats,
 }
 
 impl SphSolver {
@@ -663,19 +539,116 @@ impl SphSolver {
 
     /// Sets each collider's reported force to the sum of its penalty forces on the body
     /// at the current positions, and returns the penalty terms
-    /// ([`Self::penalty_terms`]; nothing without penalty contact or colliders).
-    pub(crate) fn record_penalty_forces(&mut self) -> Vec<(Vec3<f64>, usize, f64, usize)> {
+    /// ([`PenaltyContact::terms`]; nothing without penalty contact or colliders).
+    fn record_penalty_forces(&mut self) -> Vec<PenaltyTerm> {
         if self.params.contact != Contact::Penalty || self.colliders.is_empty() {
             return Vec::new();
         }
         self.collider_force
             .iter_mut()
             .for_each(|f| *f = Vec3::zeros());
-        let terms = self.penalty_terms();
+        let terms = self.penalty().terms(&self.x);
         for (f, _, _, c) in &terms {
             self.collider_force[*c] += *f;
         }
         terms
+    }
+
+    /// The implicit system with the model and the fields at the current positions (the
+    /// assembly's tests).
+    #[cfg(test)]
+    pub(crate) fn implicit_parts(&mut self) -> Option<(&mut ImplicitState, &Model, &Fields)> {
+        let st = self.implicit.as_mut()?;
+        Some((st, &self.model, &self.fields))
+    }
+
+    /// The colliders as penalty contact at the end of the step being taken.
+    fn penalty(&self) -> PenaltyContact<'_> {
+        PenaltyContact {
+            colliders: &self.colliders,
+            kin: &self.kin,
+            time: self.time_next,
+            stiffness: penalty::stiffness(&self.params, &self.model, self.spacing),
+            active: self.params.contact == Contact::Penalty,
+        }
+    }
+
+    /// One implicit step of `dt`: the integrator's prediction, the minimisation of the
+    /// incremental potential ([`implicit::solve`]), the velocity update, then the
+    /// plastic return and the colliders.
+    fn step_implicit(&mut self, dt: f64) -> Result<(), StepError> {
+        let mut st = self
+            .implicit
+            .take()
+            .ok_or_else(|| StepError::NoConvergence("implicit state missing".into()))?;
+        let r = self.step_implicit_with(&mut st, dt);
+        self.implicit = Some(st);
+        r
+    }
+
+    fn step_implicit_with(&mut self, st: &mut ImplicitState, dt: f64) -> Result<(), StepError> {
+        use implicit::integrator;
+        let integ = self.params.integrator;
+        let (w, cd) = integrator::weights(integ, dt, self.params.damping);
+        let t = self.time;
+        self.time_next = t + dt;
+        integrator::predict(st, integ, dt, &self.x, &self.v, &self.a);
+        self.apply_kinematics(t, dt);
+        self.external_forces(t + dt);
+        integrator::initial_guess(
+            st,
+            integ,
+            &self.params.newton,
+            dt,
+            &mut self.x,
+            &self.v,
+            &self.a,
+        );
+        let contact = PenaltyContact {
+            colliders: &self.colliders,
+            kin: &self.kin,
+            time: self.time_next,
+            stiffness: penalty::stiffness(&self.params, &self.model, self.spacing),
+            active: self.params.contact == Contact::Penalty,
+        };
+        let mut problem = Problem {
+            model: &self.model,
+            newton: &self.params.newton,
+            integrator: integ,
+            x: &mut self.x,
+            fields: &mut self.fields,
+            plastic: self.plastic.as_ref(),
+            f_ext: &self.f_ext,
+            contact,
+        };
+        let stats = implicit::solve(&mut problem, st, w, cd)?;
+        self.stats.newton = stats;
+        self.stats.total_newton_iterations += stats.iterations as u64;
+        let newton = &self.params.newton;
+        if !stats.converged && newton.fail_on_no_convergence {
+            let msg = format!(
+                "Newton: relative residual {:.3e} after {} iterations (tolerance {:.1e})",
+                stats.relative_residual, stats.iterations, newton.tolerance
+            );
+            integrator::restore(st, &mut self.x);
+            self.refresh_forces();
+            return Err(StepError::NoConvergence(msg));
+        }
+        integrator::finish(st, integ, dt, w, &self.x, &mut self.v, &mut self.a);
+        if let Some(pl) = self.plastic.as_mut() {
+            self.stats.plastic_flowed = self.model.plastic_return(&mut self.fields, pl);
+            self.model
+                .forces(&self.x, self.plastic.as_ref(), None, &mut self.fields);
+        }
+        // The colliders' reported forces at the end of the step.
+        self.record_penalty_forces();
+        // Projection colliders act after the solve too.
+        if self.params.contact == Contact::Projection && !self.colliders.is_empty() {
+            self.project_colliders(t + dt, dt);
+            self.refresh_forces();
+        }
+        self.forces_valid = true;
+        Ok(())
     }
 
     /// Velocity of a prescribed region at time t, m/s.

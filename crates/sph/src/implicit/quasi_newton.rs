@@ -33,11 +33,12 @@ use faer::{Conj, MatMut, Side};
 
 use deform_core::solver::StepError;
 
+use super::params::NewtonStats;
 use super::supernodal;
-use super::{dot, member, place, ImplicitState, NewtonStats, NONE};
+use super::system::{member, ImplicitState};
+use super::{dot, place, Problem, NONE};
 use crate::error::SphError;
 use crate::forces::Model;
-use crate::solver::SphSolver;
 
 /// The factorised scalar matrix P (see the module text), in single precision: P is
 /// only the model Hessian H₀, so f32's 1e−7 relative round-off is far below what
@@ -322,103 +323,101 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
 }
 
-impl SphSolver {
-    /// Minimises Φ (mass weight `w`, damping weight `cd`) from the current positions by
-    /// L-BFGS; `st.grad` holds −∇Φ on entry and on exit.
-    pub(super) fn quasi_newton_solve(
-        &mut self,
-        st: &mut ImplicitState,
-        w: f64,
-        cd: f64,
-    ) -> Result<NewtonStats, StepError> {
-        let newton = self.params.newton.clone();
-        let mut qn = st
-            .quasi_newton
-            .take()
-            .ok_or_else(|| StepError::NoConvergence("quasi-Newton state missing".into()))?;
-        let result = (|| {
-            if qn.factor.weight != Some(w + cd) {
+/// Minimises Φ (mass weight `w`, damping weight `cd`) from the current positions by
+/// L-BFGS; `st.grad` holds −∇Φ on entry and on exit.
+pub(super) fn solve(
+    p: &mut Problem,
+    st: &mut ImplicitState,
+    w: f64,
+    cd: f64,
+) -> Result<NewtonStats, StepError> {
+    let newton = p.newton.clone();
+    let mut qn = st
+        .quasi_newton
+        .take()
+        .ok_or_else(|| StepError::NoConvergence("quasi-Newton state missing".into()))?;
+    let result = (|| {
+        if qn.factor.weight != Some(w + cd) {
+            qn.history.clear();
+        }
+        qn.factor
+            .ensure(p.model, &st.free, w + cd)
+            .map_err(StepError::NoConvergence)?;
+        let n = st.grad.len();
+        let mut stats = NewtonStats::default();
+        let r0 = dot(&st.grad, &st.grad)
+            .sqrt()
+            .max(p.load_norm(st))
+            .max(f64::MIN_POSITIVE);
+        let (g_old, step) = (&mut qn.g_old, &mut qn.step);
+        g_old.resize(n, 0.0);
+        step.resize(n, 0.0);
+        loop {
+            let r = dot(&st.grad, &st.grad).sqrt();
+            stats.relative_residual = r / r0;
+            if r == 0.0 || (stats.iterations > 0 && r <= newton.tolerance * r0) {
+                stats.converged = true;
+                break;
+            }
+            if stats.iterations >= newton.max_iterations {
+                break;
+            }
+            // Direction dx = H (−∇Φ); downhill unless the pairs went stale.
+            st.dx.copy_from_slice(&st.grad);
+            qn.history.apply(&mut st.dx, &mut qn.factor);
+            let mut slope = -dot(&st.dx, &st.grad);
+            if !(slope < 0.0) {
                 qn.history.clear();
-            }
-            qn.factor
-                .ensure(&self.model, &st.free, w + cd)
-                .map_err(StepError::NoConvergence)?;
-            let n = st.grad.len();
-            let mut stats = NewtonStats::default();
-            let r0 = dot(&st.grad, &st.grad)
-                .sqrt()
-                .max(self.load_norm(st))
-                .max(f64::MIN_POSITIVE);
-            let (g_old, step) = (&mut qn.g_old, &mut qn.step);
-            g_old.resize(n, 0.0);
-            step.resize(n, 0.0);
-            loop {
-                let r = dot(&st.grad, &st.grad).sqrt();
-                stats.relative_residual = r / r0;
-                if r == 0.0 || (stats.iterations > 0 && r <= newton.tolerance * r0) {
-                    stats.converged = true;
-                    break;
-                }
-                if stats.iterations >= newton.max_iterations {
-                    break;
-                }
-                // Direction dx = H (−∇Φ); downhill unless the pairs went stale.
                 st.dx.copy_from_slice(&st.grad);
-                qn.history.apply(&mut st.dx, &mut qn.factor);
-                let mut slope = -dot(&st.dx, &st.grad);
-                if !(slope < 0.0) {
-                    qn.history.clear();
-                    st.dx.copy_from_slice(&st.grad);
-                    qn.factor.apply(&mut st.dx);
-                    slope = -dot(&st.dx, &st.grad);
-                }
-                g_old.copy_from_slice(&st.grad);
-                st.x_trial.copy_from_slice(&self.x);
-                // Gradient-first line search: the step is taken, without evaluating Φ,
-                // when the approximate Armijo condition of Hager & Zhang (2005, SIAM J.
-                // Optim. 16(1)) holds, ∇Φ(x + s dx)ᵀdx ≤ (1 − 2δ) |∇Φ(x)ᵀdx| with
-                // δ = 0.1: the quadratic model of Φ along dx then predicts a decrease of
-                // at least δ s |slope| (a step that stopped short, with the derivative
-                // still negative, always passes); else Armijo on Φ decides, and s
-                // halves when both fail.
-                let mut s = 1.0;
-                // Φ at the start of the search, evaluated only if the gradient test fails.
-                let mut start = None;
-                loop {
-                    place(&mut self.x, &st.x_trial, &st.dx, &st.free, s);
-                    self.potential_parts(st, w, cd, true, false);
-                    if !newton.line_search || s < 1e-4 {
-                        break;
-                    }
-                    let finite = st.grad.iter().all(|v| v.is_finite());
-                    // st.grad is −∇Φ.
-                    if finite && -dot(&st.grad, &st.dx) <= 0.8 * slope.abs() {
-                        break;
-                    }
-                    let start = *start.get_or_insert_with(|| {
-                        place(&mut self.x, &st.x_trial, &st.dx, &st.free, 0.0);
-                        self.potential_parts(st, w, cd, false, true)
-                    });
-                    place(&mut self.x, &st.x_trial, &st.dx, &st.free, s);
-                    let phi = self.potential_parts(st, w, cd, true, true);
-                    if finite && phi.is_finite() && phi <= start + 1e-4 * s * slope {
-                        break;
-                    }
-                    s *= 0.5;
-                }
-                stats.iterations += 1;
-                // s = Δx, y = Δ∇Φ = −(Δ grad).
-                for (k, v) in step.iter_mut().enumerate() {
-                    *v = st.dx[k] * s;
-                }
-                g_old.iter_mut().zip(&st.grad).for_each(|(o, g)| *o -= g);
-                qn.history.push(step, g_old, newton.lbfgs_history);
+                qn.factor.apply(&mut st.dx);
+                slope = -dot(&st.dx, &st.grad);
             }
-            Ok(stats)
-        })();
-        st.quasi_newton = Some(qn);
-        result
-    }
+            g_old.copy_from_slice(&st.grad);
+            st.x_trial.copy_from_slice(p.x);
+            // Gradient-first line search: the step is taken, without evaluating Φ,
+            // when the approximate Armijo condition of Hager & Zhang (2005, SIAM J.
+            // Optim. 16(1)) holds, ∇Φ(x + s dx)ᵀdx ≤ (1 − 2δ) |∇Φ(x)ᵀdx| with
+            // δ = 0.1: the quadratic model of Φ along dx then predicts a decrease of
+            // at least δ s |slope| (a step that stopped short, with the derivative
+            // still negative, always passes); else Armijo on Φ decides, and s
+            // halves when both fail.
+            let mut s = 1.0;
+            // Φ at the start of the search, evaluated only if the gradient test fails.
+            let mut start = None;
+            loop {
+                place(p.x, &st.x_trial, &st.dx, &st.free, s);
+                p.potential_parts(st, w, cd, true, false);
+                if !newton.line_search || s < 1e-4 {
+                    break;
+                }
+                let finite = st.grad.iter().all(|v| v.is_finite());
+                // st.grad is −∇Φ.
+                if finite && -dot(&st.grad, &st.dx) <= 0.8 * slope.abs() {
+                    break;
+                }
+                let start = *start.get_or_insert_with(|| {
+                    place(p.x, &st.x_trial, &st.dx, &st.free, 0.0);
+                    p.potential_parts(st, w, cd, false, true)
+                });
+                place(p.x, &st.x_trial, &st.dx, &st.free, s);
+                let phi = p.potential_parts(st, w, cd, true, true);
+                if finite && phi.is_finite() && phi <= start + 1e-4 * s * slope {
+                    break;
+                }
+                s *= 0.5;
+            }
+            stats.iterations += 1;
+            // s = Δx, y = Δ∇Φ = −(Δ grad).
+            for (k, v) in step.iter_mut().enumerate() {
+                *v = st.dx[k] * s;
+            }
+            g_old.iter_mut().zip(&st.grad).for_each(|(o, g)| *o -= g);
+            qn.history.push(step, g_old, newton.lbfgs_history);
+        }
+        Ok(stats)
+    })();
+    st.quasi_newton = Some(qn);
+    result
 }
 
 /// Everything the quasi-Newton method keeps between steps.
