@@ -320,23 +320,21 @@ impl Model {
                     }
                     d[9] += wd;
                 }
-                let cols = d.map(|v| v.to_array());
+                // Column b of F (of H) is Σ_c D[:, c] Kb[b][c] (Ke[m][c]): four-lane columns.
+                let column = |k: &[f64; 9]| {
+                    let mut v = f64x4::ZERO;
+                    for (dc, kc) in d.iter().zip(k) {
+                        v += *dc * f64x4::splat(*kc);
+                    }
+                    v.to_array()
+                };
                 let (kb, ke) = (&cg.kb[i], &cg.ke[i]);
-                *f = Mat3::from_fn(|a, b| {
-                    let mut v = 0.0;
-                    for c in 0..9 {
-                        v += cols[c][a] * kb[b][c];
-                    }
-                    v
-                });
-                *hq = SMatrix::<f64, 3, 6>::from_fn(|a, m| {
-                    let mut v = 0.0;
-                    for c in 0..9 {
-                        v += cols[c][a] * ke[m][c];
-                    }
-                    v
-                });
-                *sw = Vec3::new(cols[9][0], cols[9][1], cols[9][2]);
+                let fc = kb.map(|k| column(&k));
+                *f = Mat3::from_fn(|a, b| fc[b][a]);
+                let hc = ke.map(|k| column(&k));
+                *hq = SMatrix::<f64, 3, 6>::from_fn(|a, m| hc[m][a]);
+                let last = d[9].to_array();
+                *sw = Vec3::new(last[0], last[1], last[2]);
                 *fe = match plastic {
                     Some(pl) => *f * pl.fp_inv[i],
                     None => *f,
@@ -534,26 +532,31 @@ impl Model {
                 }
                 *s = si;
                 let (kb, mz, c) = (&cg.kb[i], &cg.mz[i], scale[i]);
-                let g = |a: usize, m: usize| {
+                // Four-lane columns of S_i and of G_i = [F_i H_i].
+                let scol = |b: usize| f64x4::new([si[(0, b)], si[(1, b)], si[(2, b)], 0.0]);
+                let s_cols = [scol(0), scol(1), scol(2)];
+                let (fi, hi) = (&f[i], &hq[i]);
+                let g_col = |m: usize| {
                     if m < 3 {
-                        f[i][(a, m)]
+                        f64x4::new([fi[(0, m)], fi[(1, m)], fi[(2, m)], 0.0])
                     } else {
-                        hq[i][(a, m - 3)]
+                        let m = m - 3;
+                        f64x4::new([hi[(0, m)], hi[(1, m)], hi[(2, m)], 0.0])
                     }
                 };
-                let mut own_t = [0.0f64; 3];
+                let cs = f64x4::splat(c);
+                // Σ_j h_ij − S_i c_i = Σ_m (c_i G_i − T_i)[:, m] mz_m − c_i Σ_j ω_ij x_ij.
+                let mut own_t = f64x4::ZERO;
                 for (m, col) in u.iter_mut().enumerate() {
-                    let mut uc = [0.0f64; 4];
-                    for (a, v) in uc.iter_mut().take(3).enumerate() {
-                        let t =
-                            si[(a, 0)] * kb[0][m] + si[(a, 1)] * kb[1][m] + si[(a, 2)] * kb[2][m];
-                        // Σ_j h_ij − S_i c_i = c_i (G_i mz_i − Σ_j ω_ij x_ij) − T_i mz_i.
-                        own_t[a] += (c * g(a, m) - t) * mz[m];
-                        *v = t - c * g(a, m);
-                    }
-                    *col = f64x4::new(uc);
+                    let t = s_cols[0] * f64x4::splat(kb[0][m])
+                        + s_cols[1] * f64x4::splat(kb[1][m])
+                        + s_cols[2] * f64x4::splat(kb[2][m]);
+                    let cg_m = cs * g_col(m);
+                    own_t += (cg_m - t) * f64x4::splat(mz[m]);
+                    *col = t - cg_m;
                 }
-                *own = Vec3::new(own_t[0], own_t[1], own_t[2]) - sw[i] * c;
+                let o = own_t.to_array();
+                *own = Vec3::new(o[0], o[1], o[2]) - sw[i] * c;
             });
         let ucol = &fields.ucol;
         let own = &fields.own;
