@@ -2,7 +2,7 @@
 //! another (normal or build) is one of the arrows listed there, and the rules stated
 //! beside the list hold (core depends on no workspace crate; a material plugin on core
 //! alone; MPM and SPH never on each other, and on the built-in materials only in their
-//! tests, but for the one exception named there). Reads `cargo metadata`.
+//! tests). Reads `cargo metadata`.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -144,12 +144,7 @@ fn violations(crates: &BTreeMap<String, String>, arrows: &[Arrow]) -> Vec<String
                 "{from} depends on {to} ({kind}): the solvers never depend on each other"
             ));
         }
-        let still_in_the_libraries = [("deform-mpm", "deform-materials")];
-        if solvers.contains(&from.as_str())
-            && to == "deform-materials"
-            && kind != "dev"
-            && !still_in_the_libraries.contains(&(from.as_str(), to.as_str()))
-        {
+        if solvers.contains(&from.as_str()) && to == "deform-materials" && kind != "dev" {
             bad.push(format!(
                 "{from} depends on {to} ({kind}): the solvers use the built-in laws only in tests"
             ));
@@ -216,6 +211,18 @@ fn planted_wrong_arrows_are_caught() {
             "deform-sph",
             "normal",
             "not an arrow of ARCHITECTURE.md",
+        ),
+        (
+            "deform-mpm",
+            "deform-materials",
+            "normal",
+            "the solvers use the built-in laws only in tests",
+        ),
+        (
+            "deform-sph",
+            "deform-materials",
+            "build",
+            "the solvers use the built-in laws only in tests",
         ),
     ] {
         let mut planted = arrows.clone();

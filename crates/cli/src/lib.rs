@@ -14,6 +14,9 @@ pub mod render;
 pub mod stability;
 mod validate;
 
+/// The MPM bench cube (`deform validate`, the bench and example `bench_cube`, the MPM
+/// free-fall and no-allocation tests).
+pub use validate::bench_cube;
 /// The SPH validation studies (`deform validate`, the SPH examples and long tests).
 pub use validate::sph_studies;
 

@@ -44,7 +44,6 @@
 //! assert!(solver.diagnostics().momentum[1] < 0.0);
 //! ```
 
-pub mod bench;
 mod cfl;
 pub mod checkpoint;
 mod error;

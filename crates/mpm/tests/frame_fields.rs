@@ -2,6 +2,8 @@
 //! homogeneous state against the closed form, and the particle id through the
 //! solver's block re-ordering.
 
+mod common;
+use common::lattice_box;
 use std::sync::Arc;
 
 use deform_core::solver::{FrameData, Solver};
@@ -18,15 +20,7 @@ fn solver(f: [[f64; 3]; 3], velocity: [f64; 3], sort_every: usize) -> MpmSolver<
     params.wall = Wall::None;
     params.sort_every = sort_every;
     let h = dx / 2.0;
-    let axis = |lo: f64, hi: f64| deform_mpm::bench::lattice(lo, hi, h);
-    let mut positions = Vec::new();
-    for &x in &axis(0.3, 0.55) {
-        for &y in &axis(0.35, 0.5) {
-            for &z in &axis(0.4, 0.6) {
-                positions.push([x, y, z]);
-            }
-        }
-    }
+    let positions = lattice_box([0.3, 0.35, 0.4], [0.55, 0.5, 0.6], h);
     let mut body = Body::new(0, positions, Volume::Uniform(h * h * h)).with_velocity(velocity);
     body.deformation_gradient = f;
     let law = MaterialGroup {

@@ -1,6 +1,8 @@
 //! Solver tests: APIC exactness, conservation, the reference oracle, thread-count
 //! independence, sparse allocation, the plastic pass, step errors, colliders, probes.
 
+mod common;
+use common::lattice_box;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
@@ -12,20 +14,6 @@ use deform_mpm::{
     Body, Boundary, Collider, Kernel, MaterialGroup, MpmParams, MpmSolver, Probe, Shape, Transfer,
     Volume, Wall,
 };
-
-fn lattice_box(lo: [f64; 3], hi: [f64; 3], h: f64) -> Vec<[f64; 3]> {
-    let axis = |d: usize| deform_mpm::bench::lattice(lo[d], hi[d], h);
-    let (ax, ay, az) = (axis(0), axis(1), axis(2));
-    let mut out = Vec::new();
-    for &x in &ax {
-        for &y in &ay {
-            for &z in &az {
-                out.push([x, y, z]);
-            }
-        }
-    }
-    out
-}
 
 fn jelly(mu: f64, lambda: f64) -> Vec<MaterialGroup<f64>> {
     vec![MaterialGroup {

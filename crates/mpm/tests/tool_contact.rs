@@ -8,6 +8,8 @@
 //! beyond a cell); at 0.7 × it must stay on the floor while the plates slide past it
 //! with a friction force of 2μN.
 
+mod common;
+use common::lattice_box;
 use std::sync::Arc;
 
 use deform_core::solver::Solver;
@@ -28,20 +30,6 @@ const V_CLOSE: f64 = 0.03;
 const V_LIFT: f64 = 0.025;
 const T_HOLD: f64 = 0.03;
 const T_LIFT: f64 = 0.16;
-
-fn lattice(lo: [f64; 3], hi: [f64; 3], h: f64) -> Vec<[f64; 3]> {
-    let axis = |d: usize| deform_mpm::bench::lattice(lo[d], hi[d], h);
-    let (ax, ay, az) = (axis(0), axis(1), axis(2));
-    let mut out = Vec::new();
-    for &x in &ax {
-        for &y in &ay {
-            for &z in &az {
-                out.push([x, y, z]);
-            }
-        }
-    }
-    out
-}
 
 fn plate(name: &str, x: f64, vx: f64, vy: f64, t0: f64, friction: f64) -> Collider {
     // 4 mm thick, 30 mm tall, 30 mm deep, centre at x; moving at (vx, vy) from t0.
@@ -80,7 +68,7 @@ fn solver() -> MpmSolver<f64> {
     let h = DX / 2.0;
     let lo = [XC - HALF, 0.02, 0.05 - HALF];
     let hi = [XC + HALF, 0.02 + 2.0 * HALF, 0.05 + HALF];
-    let body = Body::new(0, lattice(lo, hi, h), Volume::Uniform(h * h * h));
+    let body = Body::new(0, lattice_box(lo, hi, h), Volume::Uniform(h * h * h));
     let floor = Collider::new_static(
         "floor",
         Shape::Box {

@@ -6,6 +6,8 @@
 //! is the law's rate dependence. A run saved and restored half-way (the history rows go
 //! into the checkpoint) continues bit for bit.
 
+mod common;
+use common::lattice_box;
 use deform_core::material::Params;
 use deform_core::solver::Solver;
 use deform_mpm::{
@@ -22,20 +24,6 @@ const FLOOR: f64 = 0.01;
 const TRAVEL: f64 = 0.1 * 2.0 * HALF;
 /// Relaxation time of the branch, s.
 const TAU: f64 = 0.05;
-
-fn lattice(lo: [f64; 3], hi: [f64; 3], h: f64) -> Vec<[f64; 3]> {
-    let axis = |d: usize| deform_mpm::bench::lattice(lo[d], hi[d], h);
-    let (ax, ay, az) = (axis(0), axis(1), axis(2));
-    let mut out = Vec::new();
-    for &x in &ax {
-        for &y in &ay {
-            for &z in &az {
-                out.push([x, y, z]);
-            }
-        }
-    }
-    out
-}
 
 fn plate(v: f64) -> Collider {
     // 4 mm thick, 20 mm wide; its lower face starts on the block's top face.
@@ -81,7 +69,7 @@ fn solver(g1: f64, v: f64) -> MpmSolver<f64> {
     let h = DX / 2.0;
     let lo = [C - HALF, FLOOR, C - HALF];
     let hi = [C + HALF, FLOOR + 2.0 * HALF, C + HALF];
-    let body = Body::new(0, lattice(lo, hi, h), Volume::Uniform(h * h * h));
+    let body = Body::new(0, lattice_box(lo, hi, h), Volume::Uniform(h * h * h));
     let floor = Collider::new_static(
         "floor",
         Shape::Box {

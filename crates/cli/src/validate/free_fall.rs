@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use deform_core::solver::Solver;
 use deform_core::Real;
-use deform_mpm::bench::{bench_cube_solver, BenchVariant, BENCH_DT};
+use super::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 
 use super::{CaseResult, Plot, Report};
 

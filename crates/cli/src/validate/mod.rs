@@ -4,6 +4,7 @@
 //! plots; [`report`] writes `validation.md`, `validation.json` and the SVGs.
 
 pub mod bar_wave;
+pub mod bench_cube;
 pub mod compression;
 pub mod conservation;
 pub mod free_fall;

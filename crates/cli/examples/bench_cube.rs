@@ -1,8 +1,8 @@
 //! Prints ns per particle-step of the bench cube (`docs/reference-cases.md`).
 //!
-//! `cargo run --release -p deform-mpm --example bench_cube -- [small|big] [f32|f64] [threads] [steps] [warmup]`
+//! `cargo run --release -p deform-cli --example bench_cube -- [small|big] [f32|f64] [threads] [steps] [warmup]`
 
-use deform_mpm::bench::{bench_cube_timed, BenchVariant, Precision};
+use deform_cli::bench_cube::{bench_cube_timed, BenchVariant, Precision};
 
 /// User + system CPU seconds of this process (Linux `/proc/self/stat`, 100 Hz ticks).
 fn cpu_seconds() -> f64 {

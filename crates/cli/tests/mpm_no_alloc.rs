@@ -3,12 +3,14 @@
 //! Allocations below 4 KiB are not counted: rayon's job injector allocates a small
 //! queue block (≈ 1.5 KiB) every 63 jobs it receives from outside the pool, which is
 //! rayon's business, not the solver's; every buffer of the solver is far larger.
+//! A test of `deform-mpm`, here because the bench cube it steps lives in this crate
+//! (`src/validate/bench_cube.rs`).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use deform_core::solver::Solver;
-use deform_mpm::bench::{bench_cube_solver, BenchVariant, BENCH_DT};
+use deform_cli::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 
 struct Counting;
 

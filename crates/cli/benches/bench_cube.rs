@@ -1,13 +1,13 @@
 //! Criterion bench of the `docs/reference-cases.md` bench cube: time per step of the small and
 //! big cube, f64 and f32, 1 and 2 threads (50 warm-up steps first). Divide the reported
 //! time per iteration (one step) by the particle count (17,576 small, 140,608 big) for
-//! ns per particle-step; `cargo run --release -p deform-mpm --example bench_cube` prints
+//! ns per particle-step; `cargo run --release -p deform-cli --example bench_cube` prints
 //! it directly with the full protocol (1000 timed steps).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use deform_core::solver::Solver;
 use deform_core::Real;
-use deform_mpm::bench::{bench_cube_solver, BenchVariant, BENCH_DT};
+use deform_cli::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 
 fn case<T: Real>(c: &mut Criterion, name: &str, variant: BenchVariant, threads: usize) {
     let mut s = bench_cube_solver::<T>(variant, Some(threads)).expect("bench scene");

@@ -1,8 +1,10 @@
 //! `docs/reference-cases.md` free-fall check on the small bench cube: after k = 500 steps,
 //! v_y = −1 − k dt g = −1.4905 and mean y = 0.5 − dt (k + g dt k(k+1)/2) = 0.437712975.
+//! A test of `deform-mpm`, here because the bench cube lives in this crate
+//! (`src/validate/bench_cube.rs`).
 
 use deform_core::solver::Solver;
-use deform_mpm::bench::{bench_cube_solver, BenchVariant, BENCH_DT};
+use deform_cli::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 
 #[test]
 fn small_cube_free_fall_matches_the_exact_discrete_answer() {

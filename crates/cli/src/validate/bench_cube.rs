@@ -1,5 +1,9 @@
-//! The `bench-cube` scene of `docs/reference-cases.md` and a timer for it, callable from
-//! `deform bench` and the criterion bench `benches/bench_cube.rs`.
+//! The `bench-cube` scene of `docs/reference-cases.md` built directly on the MPM solver
+//! (no scene file), and a timer for it: used by `deform validate` (free fall), the
+//! criterion bench `crates/cli/benches/bench_cube.rs`, the example
+//! `crates/cli/examples/bench_cube.rs` and the MPM tests of this crate (free fall, no
+//! allocation in a warm step). It lives here, not in `deform-mpm`, so that the solver
+//! depends on the built-in laws only in its tests.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -7,8 +11,9 @@ use std::time::Instant;
 use deform_core::solver::Solver;
 use deform_core::Real;
 use deform_materials::elastic::fixed_corotated::FixedCorotated;
-
-use crate::{Body, MaterialGroup, MpmError, MpmParams, MpmSolver, Volume};
+use deform_scene::sampling::lattice_points;
+use deform_scene::Shape;
+use deform_mpm::{Body, MaterialGroup, MpmError, MpmParams, MpmSolver, Volume};
 
 /// Which cube.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,29 +24,15 @@ pub enum BenchVariant {
     Big,
 }
 
-/// Scalar type of the run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Precision {
-    /// `f32`.
-    F32,
-    /// `f64`.
-    F64,
-}
+/// Scalar type of the run: the scene's `precision`.
+pub use deform_scene::Precision;
 
 /// The time step of the scene, s.
 pub const BENCH_DT: f64 = 1e-4;
 
-/// Lattice coordinates along one axis of `docs/reference-cases.md`: index i from
-/// ceil(lo/h − 0.5) to floor(hi/h − 0.5), coordinate (i + 0.5) h.
-pub fn lattice(lo: f64, hi: f64, h: f64) -> Vec<f64> {
-    let a = (lo / h - 0.5).ceil() as i64;
-    let b = (hi / h - 0.5).floor() as i64;
-    (a..=b).map(|i| (i as f64 + 0.5) * h).collect()
-}
-
 /// The bench-cube solver: n = 64 grid on [0, 1]³, fixed corotated E = 1e5 Pa, ν = 0.3,
 /// ρ = 1000 kg/m³, 2×2×2 particles per cell, v₀ = (0, −1, 0), gravity −9.81 ŷ,
-/// separate walls 3 nodes thick, quadratic APIC. `threads`: see [`MpmParams::threads`].
+/// separate walls 3 nodes thick, quadratic APIC. `threads`: see `MpmParams::threads`.
 pub fn bench_cube_solver<T: Real>(
     variant: BenchVariant,
     threads: Option<usize>,
@@ -62,15 +53,11 @@ pub fn bench_cube_solver<T: Real>(
         BenchVariant::Big => (0.3, 0.7),
     };
     let h = dx / 2.0;
-    let axis = lattice(lo, hi, h);
-    let mut positions = Vec::with_capacity(axis.len().pow(3));
-    for &x in &axis {
-        for &y in &axis {
-            for &z in &axis {
-                positions.push([x, y, z]);
-            }
-        }
-    }
+    let cube = Shape::Box {
+        min: [lo; 3],
+        max: [hi; 3],
+    };
+    let positions = lattice_points(&cube, [0.0; 3], dx, [2; 3]);
     let body = Body::new(0, positions, Volume::Uniform(h * h * h)).with_velocity([0.0, -1.0, 0.0]);
     MpmSolver::new(params, materials, vec![body], vec![], vec![])
 }
