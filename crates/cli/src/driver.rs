@@ -20,6 +20,7 @@ use std::time::Instant;
 use crate::stability::{FractureWatch, Split};
 use deform_core::solver::{FrameData, ProbeReading, Solver, StepError, Wrench};
 use deform_scene::output::{PaceSummary, RunOutput, SeriesRow, StopReason, Summary};
+use deform_scene::checkpoint::{self, HeaderError};
 use deform_scene::{Scene, TimeStep};
 use deform_sim::pacing::{Pace, Pacer, WallClock};
 
@@ -118,23 +119,16 @@ fn split_message(s: &Split, radius: f64) -> String {
     )
 }
 
-/// Checkpoint file header: the format of `deform_sim::Simulation::save_checkpoint`
-/// (magic, version, the scene's physics hash), followed by the solver's state.
-/// (Version 1 held the hash of the scene text.)
-const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
-const CHECKPOINT_VERSION: u32 = 2;
-
-/// Writes `solver`'s checkpoint to `path` (atomically: `deform_scene::output::write_atomic`).
+/// Writes `solver`'s checkpoint to `path` (atomically: `deform_scene::output::write_atomic`):
+/// the header of `deform_scene::checkpoint` (the scene's physics hash), then the
+/// solver's state; the format of `deform_sim::Simulation::save_checkpoint`.
 pub fn write_checkpoint(
     solver: &dyn Solver,
     scene: &Scene,
     path: &std::path::Path,
 ) -> Result<(), String> {
     let mut out = Vec::new();
-    out.extend_from_slice(&CHECKPOINT_MAGIC);
-    out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
-    out.extend_from_slice(&(scene.physics_hash.len() as u32).to_le_bytes());
-    out.extend_from_slice(scene.physics_hash.as_bytes());
+    checkpoint::write_header(&mut out, &scene.physics_hash);
     if !solver.save_state(&mut out) {
         return Err("this solver cannot write checkpoints".into());
     }
@@ -154,25 +148,22 @@ pub fn restore_checkpoint(
     scene: &Scene,
     bytes: &[u8],
 ) -> Result<(), String> {
-    if bytes.len() < 16 || bytes[..8] != CHECKPOINT_MAGIC {
-        return Err("not a deform checkpoint".into());
-    }
-    let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-    if version != CHECKPOINT_VERSION {
-        return Err(format!(
-            "checkpoint format {version}, this build reads {CHECKPOINT_VERSION}"
-        ));
-    }
-    let n = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
-    let hash = bytes.get(16..16 + n).ok_or("truncated checkpoint header")?;
-    if hash != scene.physics_hash.as_bytes() {
+    let c = checkpoint::read_header(bytes).map_err(|e| match e {
+        HeaderError::NotACheckpoint => "not a deform checkpoint".to_string(),
+        HeaderError::Version(v) => format!(
+            "checkpoint format {v}, this build reads {}",
+            checkpoint::VERSION
+        ),
+        HeaderError::Truncated => "truncated checkpoint header".to_string(),
+    })?;
+    if c.scene_hash != scene.physics_hash.as_bytes() {
         return Err(format!(
             "checkpoint was written for scene {}, not this one ({}): a material, body, collider, probe or solver setting differs (comments, end_time, threads and [output] may change)",
-            String::from_utf8_lossy(hash),
+            String::from_utf8_lossy(c.scene_hash),
             scene.physics_hash
         ));
     }
-    solver.restore_state(&bytes[16 + n..])
+    solver.restore_state(c.state)
 }
 
 /// The number of steps `solver` has taken (those before a restored checkpoint too):

@@ -17,7 +17,9 @@
 //! Layout (all little-endian): magic `DFMMPMCK`, format version (u32), scalar size in
 //! bytes (u32, 4 or 8), then the sections in the order of [`MpmSolver::save_state`],
 //! scalars of the solver's precision written raw, `f64` for everything the solver keeps
-//! in `f64`, and a trailing FNV-1a 64 digest of all preceding bytes.
+//! in `f64`, and a trailing FNV-1a 64 digest of all preceding bytes. A checkpoint file
+//! puts the header of `deform_scene::checkpoint` (the scene's physics hash) before this
+//! blob.
 //!
 //! Versions: 1 has no history rows; 2 adds, after the count of plastic states, the
 //! history row width (u64) and, after the plastic states, the rows (width scalars per
@@ -80,15 +82,8 @@ pub enum CheckpointError {
     },
 }
 
-/// FNV-1a, 64 bit.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
+/// FNV-1a, 64 bit (the digest of `deform_scene::checkpoint`).
+pub use deform_scene::checkpoint::fnv1a;
 
 struct W<'a>(&'a mut Vec<u8>);
 

@@ -13,8 +13,10 @@
 //!   SPH crates build themselves from a [`Scene`];
 //! * [`sampling`]: particles from a body's shape;
 //! * [`plugin`]: the plugin host (loading libraries, the UMAT bridge);
-//! * [`output`]: `series.csv`, VTK frames, `summary.json`, written atomically.
+//! * [`output`]: `series.csv`, VTK frames, `summary.json`, written atomically;
+//! * [`checkpoint`]: the header of checkpoint files (magic, version, scene hash).
 
+pub mod checkpoint;
 mod error;
 pub mod output;
 pub mod plugin;

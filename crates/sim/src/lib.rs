@@ -95,11 +95,12 @@ pub enum SimError {
     },
 }
 
-/// First bytes of a checkpoint file.
-pub const CHECKPOINT_MAGIC: [u8; 8] = *b"DFMSIMCK";
+/// First bytes of a checkpoint file (`deform_scene::checkpoint`, shared with
+/// `deform run --checkpoint-every`).
+pub use deform_scene::checkpoint::MAGIC as CHECKPOINT_MAGIC;
 /// Checkpoint file format version (2: the header holds the scene's physics hash,
 /// `Scene::physics_hash`, so harmless edits keep checkpoints valid).
-pub const CHECKPOINT_VERSION: u32 = 2;
+pub use deform_scene::checkpoint::VERSION as CHECKPOINT_VERSION;
 
 /// How `step()` chooses dt.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -411,10 +412,7 @@ impl Simulation {
     /// The checkpoint bytes: header (magic, version, scene hash) and the solver state.
     pub fn checkpoint_bytes(&self) -> Vec<u8> {
         let mut out = Vec::new();
-        out.extend_from_slice(&CHECKPOINT_MAGIC);
-        out.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
-        out.extend_from_slice(&(self.scene_hash.len() as u32).to_le_bytes());
-        out.extend_from_slice(self.scene_hash.as_bytes());
+        deform_scene::checkpoint::write_header(&mut out, &self.scene_hash);
         self.solver.save_state(&mut out);
         out
     }
@@ -438,29 +436,25 @@ impl Simulation {
 
     /// Restores from checkpoint bytes written for the same scene.
     pub fn restore_bytes(&mut self, bytes: &[u8]) -> Result<(), SimError> {
-        let bad = |why: &str| SimError::Checkpoint(CheckpointError::Corrupt(why.into()));
-        if bytes.len() < 16 || bytes[..8] != CHECKPOINT_MAGIC {
-            return Err(SimError::Checkpoint(CheckpointError::BadMagic));
-        }
-        let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-        if version != CHECKPOINT_VERSION {
-            return Err(SimError::Checkpoint(CheckpointError::Version {
-                found: version,
-                expected: CHECKPOINT_VERSION,
-            }));
-        }
-        let n = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
-        let hash = bytes
-            .get(16..16 + n)
-            .ok_or_else(|| bad("truncated header"))?;
-        let hash = String::from_utf8_lossy(hash);
+        use deform_scene::checkpoint::{read_header, HeaderError};
+        let c = read_header(bytes).map_err(|e| {
+            SimError::Checkpoint(match e {
+                HeaderError::NotACheckpoint => CheckpointError::BadMagic,
+                HeaderError::Version(found) => CheckpointError::Version {
+                    found,
+                    expected: CHECKPOINT_VERSION,
+                },
+                HeaderError::Truncated => CheckpointError::Corrupt("truncated header".into()),
+            })
+        })?;
+        let hash = String::from_utf8_lossy(c.scene_hash);
         if hash != self.scene_hash {
             return Err(SimError::SceneMismatch {
                 found: hash.into_owned(),
                 expected: self.scene_hash.clone(),
             });
         }
-        self.solver.restore_state(&bytes[16 + n..])?;
+        self.solver.restore_state(c.state)?;
         Ok(())
     }
 

@@ -20,9 +20,11 @@
 //! Layout (little-endian): magic `DFMSPHCK`, version (u32), particle count (u64),
 //! collider count (u64), history width (u64), plasticity flag (u8), then the sections in
 //! the order of [`SphSolver::save_state`] as raw `f64`s, and a trailing FNV-1a 64 digest
-//! of all preceding bytes.
+//! of all preceding bytes. A checkpoint file puts the header of `deform_scene::checkpoint`
+//! (the scene's physics hash) before this blob.
 
 use deform_core::{Mat3, PlasticState, Vec3};
+use deform_scene::checkpoint::fnv1a;
 
 use crate::solver::SphSolver;
 
@@ -31,14 +33,6 @@ pub const MAGIC: [u8; 8] = *b"DFMSPHCK";
 /// Format version written and read by this build.
 pub const VERSION: u32 = 1;
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
 
 struct Writer<'a>(&'a mut Vec<u8>);
 
