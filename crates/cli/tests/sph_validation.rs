@@ -104,8 +104,8 @@ fn cantilever_speed_report() {
     );
 }
 
-/// The report's "fail miserably" case: point sets of 162, 1016 and 2025 particles
-/// squeezed to half height by a kinematic plate, with the report's multiplicative
+/// The plastic squeeze that small-strain SPH failed (`docs/reference-cases.md`): point sets of 162, 1016 and 2025 particles
+/// squeezed to half height by a kinematic plate, with the multiplicative
 /// (Bargteil) model and von Mises. No blow-up (the run returns Ok: finite, no inverted
 /// particle), volume within 2 %, a permanent set after the plate lifts, plastic strain
 /// reported. Support 2.5 spacings, hourglass weight 0.1 (the default).

@@ -56,7 +56,7 @@ pub enum JacobianKind {
 }
 
 impl JacobianKind {
-    /// Name in the report.
+    /// Name in the fit's report files (`fit.md`, `fit.json`).
     pub fn name(self) -> &'static str {
         match self {
             JacobianKind::Analytic => "analytic",

@@ -7,7 +7,7 @@
 //! | `uniaxial` | diag(s, a, b) | P22 = P33 = 0 (free lateral faces) |
 //! | `equibiaxial` | diag(s, s, c) | P33 = 0 |
 //! | `planar` | diag(s, 1, c) | P33 = 0 (planar / pure shear) |
-//! | `principal` | diag(s, 1, 1) | nothing (the report's Figs. 5–7) |
+//! | `principal` | diag(s, 1, 1) | nothing (one principal stretch, the others held at 1) |
 //!
 //! and the reported stress is P11 (nominal, Pa) or σ11 = P11 F11 / J (Cauchy, Pa).
 //! The lateral stretches are found by Newton's method in log stretches with the

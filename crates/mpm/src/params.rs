@@ -165,7 +165,7 @@ pub enum Volume {
     /// One volume per particle, m³.
     PerParticle(Vec<f64>),
     /// From the grid number density at t = 0 (for point sets of uneven density,
-    /// `docs/mpm.md`, the report's eq. 22–23): with unit trial masses,
+    /// `docs/mpm.md`): with unit trial masses,
     /// ρ̃_p = Σ_i m_i w_ip / dx³ and V⁰_p = 1 / ρ̃_p; the mass is then ρ V⁰_p.
     FromGridDensity,
 }

@@ -11,7 +11,7 @@
 //! centering = "node"              # node (default; a 2×2×2 set sits on cube corners) | cell
 //! gradient = "linear"             # linear (default) | quadratic (second-order MLS; support 2.5)
 //! quadrature = "volume"           # volume (default) | corrected (exact for quadratic energy densities)
-//! neighbour_rule = "fixed-radius" # fixed-radius (default) | report (τ = 4.5 × closest, h = 1.01 × farthest)
+//! neighbour_rule = "fixed-radius" # fixed-radius (default) | adaptive (τ = 4.5 × closest, h = 1.01 × farthest)
 //! support = 2.0                   # fixed-radius support, in spacings (default 2)
 //! hourglass = 0.1                 # zero-energy-mode weight α (default 0.1; 0 = off)
 //! damping = 0.0                   # mass-proportional damping, 1/s
@@ -36,6 +36,14 @@ use std::ops::Range;
 use toml::Spanned;
 
 use super::error::Location;
+
+/// `neighbour_rule` of the rule that sizes each particle's neighbourhood from its closest
+/// and farthest neighbours (`docs/sph.md`).
+pub const ADAPTIVE: &str = "adaptive";
+/// The old spelling of [`ADAPTIVE`] (the rule came from the technical report deform
+/// started from), still accepted; so are the keys `report_factor` and `report_h_factor`
+/// for `adaptive_factor` and `adaptive_h_factor`.
+pub const OLD_ADAPTIVE: &str = "report";
 
 /// An axis-aligned box `min ≤ X ≤ max` (m) of the rest configuration, or a ball
 /// (`center`, `radius`, m) when those are given instead.
@@ -116,13 +124,14 @@ pub struct SphVelocityProfile {
 #[serde(from = "RawSphSection")]
 pub struct SphSection {
     /// `symplectic-euler` (alias `explicit`, default), `backward-euler`, `newmark`,
-    /// `linearised` (the report's eq. 12: one Newton solve per step).
+    /// `linearised` (backward Euler with one Newton solve per step).
     pub integrator: Option<String>,
-    /// `cubic-spline` (default) or `cosine` (the report's kernel).
+    /// `cubic-spline` (default) or `cosine`.
     pub kernel: Option<String>,
     /// Lattice spacing of the bodies, m.
     pub spacing: Option<f64>,
-    /// Lattice spacing per axis, m (instead of `spacing`; e.g. the report's 40 × 10 × 10 bar).
+    /// Lattice spacing per axis, m (instead of `spacing`; e.g. the 40 × 10 × 10 particles of
+    /// the 5 m bar).
     pub spacing_per_axis: Option<[f64; 3]>,
     /// `node` (default) or `cell`.
     pub centering: Option<String>,
@@ -137,16 +146,19 @@ pub struct SphSection {
     pub quadrature: Option<String>,
     /// Whether fixed particles carry elastic energy (default true).
     pub fixed_energy: Option<bool>,
-    /// `fixed-radius` (default) or `report`.
+    /// `fixed-radius` (default) or `adaptive` (per particle, from its closest and farthest
+    /// neighbours). The old spelling `report` is read as `adaptive`.
     pub neighbour_rule: Option<String>,
     /// Fixed-radius support in spacings (median closest distance), default 2.
     pub support: Option<f64>,
     /// Fixed-radius support in m (instead of `support`).
     pub support_radius: Option<f64>,
-    /// Report rule: τ = factor × closest distance (default 4.5).
-    pub report_factor: Option<f64>,
-    /// Report rule: h = h_factor × farthest neighbour (default 1.01).
-    pub report_h_factor: Option<f64>,
+    /// Adaptive rule: neighbours within τ = factor × closest distance (default 4.5).
+    /// Key `adaptive_factor`, old spelling `report_factor`.
+    pub adaptive_factor: Option<f64>,
+    /// Adaptive rule: h = h_factor × farthest neighbour (default 1.01). Key
+    /// `adaptive_h_factor`, old spelling `report_h_factor`.
+    pub adaptive_h_factor: Option<f64>,
     /// Hourglass (zero-energy-mode) weight α ≥ 0, default 0.1.
     pub hourglass: Option<f64>,
     /// Mass-proportional damping coefficient, 1/s (default 0).
@@ -214,8 +226,10 @@ pub struct RawSphSection {
     neighbour_rule: Option<Spanned<String>>,
     support: Option<Spanned<f64>>,
     support_radius: Option<Spanned<f64>>,
-    report_factor: Option<Spanned<f64>>,
-    report_h_factor: Option<Spanned<f64>>,
+    #[serde(alias = "report_factor")]
+    adaptive_factor: Option<Spanned<f64>>,
+    #[serde(alias = "report_h_factor")]
+    adaptive_h_factor: Option<Spanned<f64>>,
     hourglass: Option<Spanned<f64>>,
     damping: Option<Spanned<f64>>,
     contact: Option<Spanned<String>>,
@@ -284,7 +298,11 @@ impl From<RawSphSection> for SphSection {
         }
         if let Some(v) = r.neighbour_rule {
             spans.insert("neighbour_rule".to_string(), v.span());
-            s.neighbour_rule = Some(v.into_inner());
+            let rule = v.into_inner();
+            s.neighbour_rule = Some(match rule.as_str() {
+                OLD_ADAPTIVE => ADAPTIVE.to_string(),
+                _ => rule,
+            });
         }
         if let Some(v) = r.support {
             spans.insert("support".to_string(), v.span());
@@ -294,13 +312,13 @@ impl From<RawSphSection> for SphSection {
             spans.insert("support_radius".to_string(), v.span());
             s.support_radius = Some(v.into_inner());
         }
-        if let Some(v) = r.report_factor {
-            spans.insert("report_factor".to_string(), v.span());
-            s.report_factor = Some(v.into_inner());
+        if let Some(v) = r.adaptive_factor {
+            spans.insert("adaptive_factor".to_string(), v.span());
+            s.adaptive_factor = Some(v.into_inner());
         }
-        if let Some(v) = r.report_h_factor {
-            spans.insert("report_h_factor".to_string(), v.span());
-            s.report_h_factor = Some(v.into_inner());
+        if let Some(v) = r.adaptive_h_factor {
+            spans.insert("adaptive_h_factor".to_string(), v.span());
+            s.adaptive_h_factor = Some(v.into_inner());
         }
         if let Some(v) = r.hourglass {
             spans.insert("hourglass".to_string(), v.span());

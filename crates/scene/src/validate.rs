@@ -250,7 +250,10 @@ pub(super) fn parse(text: &str, origin: &str) -> Result<Scene, SceneError> {
 /// SHA-256 (hex) of what the physics depends on: the scene's tables in a canonical form
 /// (keys sorted, numbers and strings re-printed, no comments or layout) without
 /// `simulation.end_time`, `simulation.threads` and `[output]` (results are the same for
-/// every thread count; the end and the outputs do not change a step).
+/// every thread count; the end and the outputs do not change a step). The `[sph]`
+/// spellings of the adaptive neighbour rule are hashed in their old form
+/// ([`crate::sph::OLD_ADAPTIVE`], `report_factor`, `report_h_factor`), so that both
+/// spellings give one hash and checkpoints written before the rename stay valid.
 fn physics_hash(text: &str) -> String {
     use sha2::Digest;
     let canonical = match text.parse::<toml::Table>() {
@@ -260,6 +263,9 @@ fn physics_hash(text: &str) -> String {
                 sim.remove("threads");
             }
             t.remove("output");
+            if let Some(toml::Value::Table(sph)) = t.get_mut("sph") {
+                *sph = old_sph_spellings(std::mem::take(sph));
+            }
             toml::to_string(&t).unwrap_or_else(|_| text.to_string())
         }
         Err(_) => text.to_string(),
@@ -267,6 +273,22 @@ fn physics_hash(text: &str) -> String {
     sha2::Sha256::digest(canonical.as_bytes())
         .iter()
         .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// `sph` with the adaptive rule's keys and value in their old spelling, in place (the
+/// order of the keys kept).
+fn old_sph_spellings(sph: toml::Table) -> toml::Table {
+    use crate::sph::{ADAPTIVE, OLD_ADAPTIVE};
+    sph.into_iter()
+        .map(|(k, v)| match (k.as_str(), v) {
+            ("adaptive_factor", v) => ("report_factor".to_string(), v),
+            ("adaptive_h_factor", v) => ("report_h_factor".to_string(), v),
+            ("neighbour_rule", toml::Value::String(r)) if r == ADAPTIVE => {
+                (k, toml::Value::String(OLD_ADAPTIVE.to_string()))
+            }
+            (_, v) => (k, v),
+        })
         .collect()
 }
 

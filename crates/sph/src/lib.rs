@@ -20,8 +20,8 @@
 //! P_i ← P(Fe_i) per material group;  f_int ← −∂E/∂x (two gathers)
 //! ```
 //!
-//! Implicit integrators (backward Euler, Newmark average acceleration, the report's
-//! linearised scheme) minimise the incremental potential by Newton ([`implicit`]).
+//! Implicit integrators (backward Euler, Newmark average acceleration, the
+//! linearised scheme: backward Euler with one Newton solve) minimise the incremental potential by Newton ([`implicit`]).
 //! See `docs/sph.md` for the method, its sources and the validation results.
 
 // `!(x > 0)` is deliberate: NaN input must take the "invalid" branch.

@@ -4,7 +4,7 @@
 //! Two rules (`docs/sph.md`):
 //! * [`NeighbourRule::FixedRadius`]: every particle's neighbours are the others within
 //!   the support radius h (a symmetric graph);
-//! * [`NeighbourRule::Report`]: the source report's rule, per particle: neighbours within
+//! * [`NeighbourRule::Report`]: the adaptive rule (`neighbour_rule = "adaptive"`), per particle: neighbours within
 //!   τ_i = `factor` × (distance to the closest particle), the kernel radius
 //!   h_i = `h_factor` × (distance to the farthest of them) (defaults 4.5 and 1.01). The
 //!   graph need not be symmetric; the force assembly does not assume it.
@@ -21,7 +21,7 @@ pub enum NeighbourRule {
         /// Support radius, m.
         h: f64,
     },
-    /// The report's rule: τ_i = `factor` × closest distance, h_i = `h_factor` × farthest
+    /// The adaptive rule: τ_i = `factor` × closest distance, h_i = `h_factor` × farthest
     /// neighbour distance.
     Report {
         /// Multiple of the closest-neighbour distance that bounds the search (4.5).

@@ -91,15 +91,15 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
             (None, Some(h)) => Support::Radius(h),
             (None, None) => Support::default(),
         },
-        "report" => Support::Report {
-            factor: s.report_factor.unwrap_or(4.5),
-            h_factor: s.report_h_factor.unwrap_or(1.01),
+        deform_scene::sph::ADAPTIVE => Support::Report {
+            factor: s.adaptive_factor.unwrap_or(4.5),
+            h_factor: s.adaptive_h_factor.unwrap_or(1.01),
         },
         other => {
             return Err(bad(
                 s,
                 "neighbour_rule",
-                format!("is `{other}`; expected \"fixed-radius\" or \"report\""),
+                format!("is `{other}`; expected \"fixed-radius\" or \"adaptive\""),
             ))
         }
     };
@@ -136,8 +136,8 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
             positive("support_radius", h, " (m)")?;
         }
         Support::Report { factor, h_factor } => {
-            above_one("report_factor", factor)?;
-            above_one("report_h_factor", h_factor)?;
+            above_one("adaptive_factor", factor)?;
+            above_one("adaptive_h_factor", h_factor)?;
         }
     }
     if let Some(sp) = s.spacing {

@@ -1,4 +1,4 @@
-//! Foundations: forces are the exact negative gradient of the energy; the report's
+//! Foundations: forces are the exact negative gradient of the energy; the
 //! 8-node bar gives E A Δx / L and sqrt(k/m).
 
 mod common;

@@ -194,7 +194,79 @@ fn sph_runs_the_viscoelastic_law_explicitly_and_refuses_it_implicitly() {
     let (line, col) = line_col(&text, "\"backward-euler\"");
     assert!(e.starts_with(&format!("bar.toml:{line}:{col}: ")), "{e}");
     assert!(
-        e.contains("`report`") && e.contains("viscoelastic") && e.contains("explicit"),
+        e.contains("`bar`") && e.contains("viscoelastic") && e.contains("explicit"),
+        "{e}"
+    );
+}
+
+/// `neighbour_rule = "adaptive"` with `adaptive_factor` / `adaptive_h_factor`, and the old
+/// spellings `"report"`, `report_factor`, `report_h_factor` (documented aliases in
+/// `docs/sph.md`), give the same scene and the same solver settings; a key given in both
+/// spellings is an error, and so is a factor ≤ 1, located at its value.
+#[test]
+fn adaptive_rule_and_its_old_spelling_give_the_same_scene() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/seed_bar_8.toml");
+    let base = std::fs::read_to_string(p).unwrap();
+    let with = |rule: &str, factor: &str, h_factor: &str| {
+        base.replace(
+            "centering = \"node\"",
+            &format!(
+                "centering = \"node\"\nneighbour_rule = \"{rule}\"\n{factor} = 3.5\n{h_factor} = 1.02"
+            ),
+        )
+    };
+    let new = Scene::parse(
+        &with("adaptive", "adaptive_factor", "adaptive_h_factor"),
+        "bar.toml",
+    )
+    .unwrap();
+    let old = Scene::parse(
+        &with("report", "report_factor", "report_h_factor"),
+        "bar.toml",
+    )
+    .unwrap();
+    // One physics hash (a checkpoint of either resumes the other).
+    assert_eq!(new.physics_hash, old.physics_hash);
+    // The same scene but for the hash of the text and where the `[sph]` values stand in
+    // it (the keys' lengths differ).
+    let placeless = |mut s: Scene| {
+        s.hash.clear();
+        let sph = s.sph.as_mut().unwrap();
+        assert_eq!(sph.neighbour_rule.as_deref(), Some("adaptive"));
+        assert_eq!((sph.adaptive_factor, sph.adaptive_h_factor), (Some(3.5), Some(1.02)));
+        sph.spans.clear();
+        sph.locations.clear();
+        s
+    };
+    assert_eq!(placeless(new.clone()), placeless(old.clone()));
+    let support = |s: &Scene| {
+        let p = deform_sph::scene::params(s, s.sph.as_ref().unwrap()).unwrap();
+        p.support
+    };
+    assert_eq!(support(&new), support(&old));
+    assert_eq!(
+        support(&new),
+        deform_sph::Support::Report {
+            factor: 3.5,
+            h_factor: 1.02
+        }
+    );
+    // Both spellings of one key at once.
+    let both = base.replace(
+        "centering = \"node\"",
+        "centering = \"node\"\nadaptive_factor = 3.5\nreport_factor = 3.5",
+    );
+    let e = Scene::parse(&both, "both.toml").unwrap_err().to_string();
+    assert!(e.contains("duplicate") && e.contains("adaptive_factor"), "{e}");
+    // A bad factor is reported under the new name, at the value, whichever spelling.
+    let text = with("report", "report_factor", "report_h_factor").replace("= 3.5", "= 0.5");
+    let scene = Scene::parse(&text, "bad.toml").unwrap();
+    let e = deform_sph::scene::params(&scene, scene.sph.as_ref().unwrap())
+        .unwrap_err()
+        .to_string();
+    let (l, c) = line_col(&text, "0.5\nreport_h_factor");
+    assert!(
+        e.contains(&format!("bad.toml:{l}:{c}")) && e.contains("adaptive_factor"),
         "{e}"
     );
 }

@@ -5,7 +5,7 @@
 //! kₙ = (2n−1) π / (2L), ωₙ = c kₙ (at X = L this is the issue's
 //! Σ 8 ε₀ L cos(ωₙ t) / ((2n−1)² π²)).
 //!
-//! The report's bar: L = 5 m, E = 100 Pa, ρ = 100 kg/m³ (c = 1 m/s, period 20 s),
+//! The 5 m bar: L = 5 m, E = 100 Pa, ρ = 100 kg/m³ (c = 1 m/s, period 20 s),
 //! ε₀ = 0.002. The cross-section is 2 × 2 cells (with ν = 0 the 1D answer does not
 //! depend on it), 2 particles per cell per axis; the root is a sticky half-space
 //! collider at the bar's end. Error measure: the RMS over one period of the free end

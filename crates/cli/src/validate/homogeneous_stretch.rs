@@ -30,7 +30,7 @@
 //! 1.1, 1.25, 1.5 with the matching end loads ±A₀ P11(λ) on its end faces, damped to
 //! rest; the error is the relative difference between the applied P11 and the curve at
 //! the gauge stretch the bar settles at. A solver whose forces or volumes were off (the
-//! report's SPH had forces 4× too large) settles elsewhere.
+//! small-strain SPH deform started from had forces 4× too large) settles elsewhere.
 
 use std::sync::Arc;
 use std::time::Instant;

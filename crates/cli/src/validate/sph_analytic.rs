@@ -1,5 +1,5 @@
 //! The analytic cases of `docs/reference-cases.md` on the SPH solver (issues 4 and 6):
-//! the report's 8-node bar (free-face force E A Δx / L and ω = √(k/m), explicit and
+//! the 8-node bar (free-face force E A Δx / L and ω = √(k/m), explicit and
 //! implicit), the cantilever under gravity against Euler–Bernoulli, and (full run only)
 //! the 4000-particle bar against the triangle-wave series and the clamped bar of
 //! `docs/reference-cases.md` against its reference frequencies. The studies themselves live in

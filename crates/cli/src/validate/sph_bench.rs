@@ -1,7 +1,7 @@
 //! The SPH part of `deform bench`: the bar-wave sweep (resolution × kernel × integrator,
 //! the same bar and error measure as the MPM sweep), the speed of the `docs/reference-cases.md`
-//! cantilever (explicit and implicit), and implicit against explicit on the report's
-//! 4000-particle bar over 20 s (wall time and error against the series).
+//! cantilever (explicit and implicit), and implicit against explicit on the
+//! 4000-particle 5 m bar over 20 s (wall time and error against the series).
 
 use std::fmt::Write as _;
 

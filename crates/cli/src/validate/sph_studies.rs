@@ -109,7 +109,7 @@ pub fn neo_hookean_stretch(e: f64, eps0: f64) -> f64 {
     (target / mu + ((target / mu).powi(2) + 4.0).sqrt()) / 2.0
 }
 
-/// The report's 5 m bar (`scenes/seed_bar_4000*.toml`: 40 × 10 × 10 node-centred
+/// The 5 m bar (`scenes/seed_bar_4000*.toml`: 40 × 10 × 10 node-centred
 /// particles, 5 × 1 × 1 m, Neo-Hookean E = 100 Pa, ν = 0, ρ = 100 kg/m³, face x = 0
 /// fixed) released at t = 0 from the static stretch of the end load E ε0 (N on 1 m²),
 /// for `t_end` seconds; explicit (dt = ½ CFL step) or implicit at `dt`.
@@ -594,7 +594,7 @@ pub struct SqueezeResult {
 /// A deterministic point set of `n` points in [0, w] × [0, h] × [0, w]: a lattice of
 /// `dims` cells (centres jittered by ±20 % of the spacing) from which points are removed
 /// at random down to `n` (xorshift, `seed`), so spacing and volumes are uneven as in the
-/// report's 162/1016/2025-point sets. Volumes: closest distance cubed, rescaled to w² h.
+/// 162/1016/2025-point sets of the plastic squeeze (`docs/reference-cases.md`). Volumes: closest distance cubed, rescaled to w² h.
 pub fn jittered_point_set(
     n: usize,
     dims: [usize; 3],
@@ -629,7 +629,7 @@ pub fn jittered_point_set(
     ParticleSet::from_points(pts, Some(w * h * w))
 }
 
-/// The report's plastic case: a point set of about `n` particles (162, 1016 or 2025)
+/// The plastic squeeze of point sets (`docs/reference-cases.md`): a point set of about `n` particles (162, 1016 or 2025)
 /// filling a 0.1 m wide block (height 0.1 × dims[1]/dims[0]) on a floor, squeezed to
 /// half its height by a kinematic plate (half-spaces, slip with friction 0.5) in 0.3 s
 /// (half-cosine ramp), held 0.05 s, lifted in 0.15 s, then 0.1 s free; Neo-Hookean

@@ -1,4 +1,4 @@
-//! One scene, two discretisations (issue 6): the report's 5 m bar of
+//! One scene, two discretisations (issue 6): the 5 m bar of
 //! `scenes/seed_bar_4000.toml` (5 × 1 × 1 m, Neo-Hookean E = 100 Pa, ν = 0,
 //! ρ = 100 kg/m³, face x = 0 fixed) released from the static stretch of its 20 N end
 //! load (ε₀ = 0.2: nominal stress 20 Pa, stretch a = 1.2198), run by SPH (the scene's
@@ -156,7 +156,7 @@ pub fn mpm_bar(cells: usize, a0: f64, t_end: f64) -> Result<(Trajectory, f64, us
         )
         .map_err(|e| e.to_string())?;
     let materials = vec![MaterialGroup {
-        name: "report".into(),
+        name: "bar".into(),
         law,
         density: RHO,
     }];

@@ -1,6 +1,6 @@
 //! Bounded Neo-Hookean: the Neo-Hookean (ln J) law whose principal nominal stresses
-//! (the principal values ∂Ψ/∂σᵢ of P) never exceed a user bound b in magnitude (the
-//! report's Fig. 7), with an energy that stays exactly consistent with the stress.
+//! (the principal values ∂Ψ/∂σᵢ of P) never exceed a user bound b in magnitude (a
+//! stress–stretch curve that flattens at ±b), with an energy that stays exactly consistent with the stress.
 //!
 //! **Construction.** Let ψ(σ) = μ/2 (Σσᵢ² − 3) − μ Σ ln σᵢ + λ/2 (Σ ln σᵢ)² be the
 //! Neo-Hookean energy in principal stretches and gᵢ = ∂ψ/∂σᵢ =
@@ -329,7 +329,7 @@ pub fn info() -> MaterialInfo {
         NAME,
         "Neo-Hookean (ln J) with principal nominal stresses bounded by stress_bound; energy continued C¹ past the bound",
         "μ/2 (I1 − 3) − μ ln J + λ/2 (ln J)² where |∂Ψ/∂σᵢ| ≤ b, continued with slope ±b beyond",
-        "the report's Fig. 7; construction: infimal convolution of Neo-Hookean with b‖σ‖₁ (docs/materials.md)",
+        "principal nominal stresses clamped at ±b; construction: infimal convolution of Neo-Hookean with b‖σ‖₁ (docs/materials.md)",
         &[STRESS_BOUND],
     )
 }

@@ -1,10 +1,11 @@
-//! Linear (small-strain) elasticity, the report's 6×6 isotropic stiffness C:
+//! Linear (small-strain) elasticity, the isotropic 6×6 stiffness C:
 //!
 //! ε = ½(F + Fᵀ) − I, Ψ = μ ε:ε + λ/2 (tr ε)², P = σ = 2μ ε + λ (tr ε) I,
 //! dP = μ (dF + dFᵀ) + λ (tr dF) I (constant tangent).
 //!
 //! Valid only for small displacement gradients: the law is **not objective** (a rigid
-//! rotation of 90° costs energy) — exactly the report's failure for large deformation.
+//! rotation of 90° costs energy) — why small-strain SPH fails at
+//! large deformation (`docs/reference-cases.md`).
 //! Ψ is a convex quadratic of F defined for every F, so J ≤ 0 has finite energy and a
 //! force back towards F + Fᵀ = 2I: [`Material::invertible`] is true.
 

@@ -1,4 +1,4 @@
-//! The report's multiplicative plasticity heuristic (Bargteil, Wojtan, Hodgins & Turk
+//! The multiplicative plasticity heuristic (Bargteil, Wojtan, Hodgins & Turk
 //! 2007, "A finite element method for animating large viscoplastic flow", §4, eq. 9–11).
 //!
 //! In the principal frame of the trial Fe = U F̂ Vᵀ, F̂ = diag(σ):
@@ -116,7 +116,7 @@ impl<T: Real> PlasticModel<T> for Bargteil<T> {
 pub fn info() -> PlasticInfo {
     PlasticInfo {
         name: NAME,
-        summary: "the report's heuristic: Fp ← (det^(-1/3) F̂)^γ, γ = clamp(μ_p(‖s‖ − P_Y − Kα)/‖s‖, 0, 1); isochoric",
+        summary: "Bargteil et al. 2007 heuristic: Fp ← (det^(-1/3) F̂)^γ, γ = clamp(μ_p(‖s‖ − P_Y − Kα)/‖s‖, 0, 1); isochoric",
         source: "Bargteil et al. 2007, A finite element method for animating large viscoplastic flow, §4",
         params: vec![YIELD_STRESS, HARDENING, PLASTIC_FLOW_RATE],
     }

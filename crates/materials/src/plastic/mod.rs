@@ -8,7 +8,7 @@
 //! | `plasticity` | model | parameters |
 //! |---|---|---|
 //! | `"von-mises"` | [`von_mises::VonMises`]: exact radial return on Hencky strain | `yield_stress` (Pa), `hardening` (Pa, 0) |
-//! | `"bargteil"` | [`bargteil::Bargteil`]: the report's heuristic (Bargteil et al. 2007) | `yield_stress` (Pa), `hardening` (Pa, 0), `plastic_flow_rate` (1, 1) |
+//! | `"bargteil"` | [`bargteil::Bargteil`]: the multiplicative heuristic of Bargteil et al. 2007 | `yield_stress` (Pa), `hardening` (Pa, 0), `plastic_flow_rate` (1, 1) |
 //! | `"snow"` | [`snow::Snow`]: singular-value clamping (Stomakhin et al. 2013) | `critical_compression` (1, 0.025), `critical_stretch` (1, 0.0075) |
 //!
 //! The solver stores Fe and the [`PlasticState`] per particle and calls

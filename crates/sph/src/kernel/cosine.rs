@@ -1,4 +1,4 @@
-//! The source report's cosine kernel:
+//! The cosine kernel (the one the small-strain SPH deform started from used):
 //!
 //! W(r, h) = c cos((r + h) π / (2h)) + c for r ≤ h, 0 beyond,
 //!

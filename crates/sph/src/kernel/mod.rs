@@ -10,7 +10,7 @@ pub mod cubic_spline;
 /// precomputed gradients.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum KernelKind {
-    /// The source report's cosine kernel, see [`cosine`].
+    /// The cosine kernel, see [`cosine`].
     Cosine,
     /// The cubic B-spline, see [`cubic_spline`].
     #[default]

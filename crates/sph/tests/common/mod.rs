@@ -99,7 +99,7 @@ pub fn body(particles: ParticleSet, material: Arc<dyn Material<f64>>, density: f
     }
 }
 
-/// The report's 8-node bar: cube L = 1 cm at the corners, face x = 0 fixed, probe on x = L.
+/// The 8-node bar (`docs/reference-cases.md`): cube L = 1 cm at the corners, face x = 0 fixed, probe on x = L.
 pub fn bar8(material: Arc<dyn Material<f64>>, stretch: f64, params: SphParams) -> SphSolver {
     let l = 0.01;
     let set = ParticleSet::lattice([0.0; 3], [l; 3], l, Centering::Node).unwrap();
