@@ -5,9 +5,9 @@
 //! it directly with the full protocol (1000 timed steps).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use deform_cli::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 use deform_core::solver::Solver;
 use deform_core::Real;
-use deform_cli::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 
 fn case<T: Real>(c: &mut Criterion, name: &str, variant: BenchVariant, threads: usize) {
     let mut s = bench_cube_solver::<T>(variant, Some(threads)).expect("bench scene");

@@ -19,8 +19,8 @@ use std::time::Instant;
 
 use crate::stability::{FractureWatch, Split};
 use deform_core::solver::{FrameData, ProbeReading, Solver, StepError, Wrench};
-use deform_scene::output::{PaceSummary, RunOutput, SeriesRow, StopReason, Summary};
 use deform_scene::checkpoint::{self, HeaderError};
+use deform_scene::output::{PaceSummary, RunOutput, SeriesRow, StopReason, Summary};
 use deform_scene::{Scene, TimeStep};
 use deform_sim::pacing::{Pace, Pacer, WallClock};
 

@@ -3,8 +3,8 @@
 //! A test of `deform-mpm`, here because the bench cube lives in this crate
 //! (`src/validate/bench_cube.rs`).
 
-use deform_core::solver::Solver;
 use deform_cli::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
+use deform_core::solver::Solver;
 
 #[test]
 fn small_cube_free_fall_matches_the_exact_discrete_answer() {

@@ -9,8 +9,8 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use deform_core::solver::Solver;
 use deform_cli::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
+use deform_core::solver::Solver;
 
 struct Counting;
 

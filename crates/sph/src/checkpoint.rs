@@ -33,7 +33,6 @@ pub const MAGIC: [u8; 8] = *b"DFMSPHCK";
 /// Format version written and read by this build.
 pub const VERSION: u32 = 1;
 
-
 struct Writer<'a>(&'a mut Vec<u8>);
 
 impl Writer<'_> {

@@ -233,7 +233,10 @@ fn adaptive_rule_and_its_old_spelling_give_the_same_scene() {
         s.hash.clear();
         let sph = s.sph.as_mut().unwrap();
         assert_eq!(sph.neighbour_rule.as_deref(), Some("adaptive"));
-        assert_eq!((sph.adaptive_factor, sph.adaptive_h_factor), (Some(3.5), Some(1.02)));
+        assert_eq!(
+            (sph.adaptive_factor, sph.adaptive_h_factor),
+            (Some(3.5), Some(1.02))
+        );
         sph.spans.clear();
         sph.locations.clear();
         s
@@ -257,7 +260,10 @@ fn adaptive_rule_and_its_old_spelling_give_the_same_scene() {
         "centering = \"node\"\nadaptive_factor = 3.5\nreport_factor = 3.5",
     );
     let e = Scene::parse(&both, "both.toml").unwrap_err().to_string();
-    assert!(e.contains("duplicate") && e.contains("adaptive_factor"), "{e}");
+    assert!(
+        e.contains("duplicate") && e.contains("adaptive_factor"),
+        "{e}"
+    );
     // A bad factor is reported under the new name, at the value, whichever spelling.
     let text = with("report", "report_factor", "report_h_factor").replace("= 3.5", "= 0.5");
     let scene = Scene::parse(&text, "bad.toml").unwrap();

@@ -11,9 +11,9 @@ use std::time::Instant;
 use deform_core::solver::Solver;
 use deform_core::Real;
 use deform_materials::elastic::fixed_corotated::FixedCorotated;
+use deform_mpm::{Body, MaterialGroup, MpmError, MpmParams, MpmSolver, Volume};
 use deform_scene::sampling::lattice_points;
 use deform_scene::Shape;
-use deform_mpm::{Body, MaterialGroup, MpmError, MpmParams, MpmSolver, Volume};
 
 /// Which cube.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -5,9 +5,9 @@
 
 use std::time::Instant;
 
+use super::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 use deform_core::solver::Solver;
 use deform_core::Real;
-use super::bench_cube::{bench_cube_solver, BenchVariant, BENCH_DT};
 
 use super::{CaseResult, Plot, Report};
 
