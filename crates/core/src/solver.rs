@@ -190,3 +190,93 @@ pub trait Solver: Send {
         Err("this solver cannot restore checkpoints".into())
     }
 }
+
+/// Steps `solver` while its time is below `t_end − tol`, each step `dt(solver)` s long,
+/// calling `after(solver)` after every step: the loop of the validation studies and the
+/// tests that record a trajectory. Returns the steps taken; a failed step stops the loop
+/// with its error (the steps before it have been observed by `after`).
+pub fn run_until<S: Solver + ?Sized>(
+    solver: &mut S,
+    t_end: f64,
+    tol: f64,
+    mut dt: impl FnMut(&S) -> f64,
+    mut after: impl FnMut(&S),
+) -> Result<usize, StepError> {
+    let mut steps = 0;
+    while solver.time() < t_end - tol {
+        let h = dt(solver);
+        solver.step(h)?;
+        steps += 1;
+        after(solver);
+    }
+    Ok(steps)
+}
+
+#[cfg(test)]
+mod run_until_tests {
+    use super::*;
+
+    /// A clock: time advances by dt; steps at or after `fail_at` s fail.
+    struct Clock {
+        t: f64,
+        fail_at: f64,
+    }
+
+    impl Solver for Clock {
+        fn particle_count(&self) -> usize {
+            0
+        }
+        fn time(&self) -> f64 {
+            self.t
+        }
+        fn stable_dt(&self) -> f64 {
+            0.3
+        }
+        fn step(&mut self, dt: f64) -> Result<(), StepError> {
+            if self.t >= self.fail_at {
+                return Err(StepError::NoConvergence("stop".into()));
+            }
+            self.t += dt;
+            Ok(())
+        }
+        fn diagnostics(&self) -> Diagnostics {
+            Diagnostics::default()
+        }
+        fn collider_wrenches(&self, out: &mut Vec<Wrench>) {
+            out.clear();
+        }
+        fn probe_readings(&self, out: &mut Vec<ProbeReading>) {
+            out.clear();
+        }
+        fn frame(&self, _frame: &mut FrameData) {}
+    }
+
+    #[test]
+    fn steps_to_the_end_observing_each_step_and_stops_at_a_failure() {
+        let mut c = Clock {
+            t: 0.0,
+            fail_at: f64::INFINITY,
+        };
+        let mut seen = Vec::new();
+        let end = 1.0;
+        let n = run_until(
+            &mut c,
+            end,
+            1e-12,
+            |s| s.stable_dt().min(end - s.time()),
+            |s| seen.push(s.time()),
+        )
+        .unwrap();
+        // 0.3, 0.6, 0.9, then the last 0.1 up to the end.
+        assert_eq!(n, 4);
+        assert_eq!(seen.len(), 4);
+        assert!((seen[3] - 1.0).abs() < 1e-15, "{seen:?}");
+        let mut c = Clock {
+            t: 0.0,
+            fail_at: 0.5,
+        };
+        let mut count = 0;
+        let e = run_until(&mut c, 1.0, 0.0, |_| 0.3, |_| count += 1).unwrap_err();
+        assert_eq!((e, count), (StepError::NoConvergence("stop".into()), 2));
+    }
+}

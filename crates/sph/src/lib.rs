@@ -28,6 +28,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod boundary;
+pub mod cases;
 pub mod checkpoint;
 pub mod corrected_gradient;
 pub mod error;

@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use deform_core::solver::{ProbeReading, Solver};
+use deform_core::solver::{run_until, ProbeReading, Solver};
 use deform_core::Vec3;
 use deform_sph::*;
 
@@ -260,12 +260,18 @@ fn bar8_frequency(integrator: Integrator, dt: f64, t_end: f64) -> (f64, Vec<f64>
     let mut r = Vec::new();
     s.probe_readings(&mut r);
     xs[0] = r[0].position[0];
-    while s.time() < t_end - 1e-12 {
-        s.step(dt).unwrap();
-        s.probe_readings(&mut r);
-        t.push(s.time());
-        xs.push(r[0].position[0]);
-    }
+    run_until(
+        &mut s,
+        t_end,
+        1e-12,
+        |_| dt,
+        |s| {
+            s.probe_readings(&mut r);
+            t.push(s.time());
+            xs.push(r[0].position[0]);
+        },
+    )
+    .unwrap();
     let c = crossings(&t, &xs, 0.01);
     let periods = (c.len() - 1) as f64;
     let omega = 2.0 * std::f64::consts::PI * periods / (c[c.len() - 1] - c[0]);

@@ -14,7 +14,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use deform_core::solver::Solver;
+use deform_core::solver::{run_until, Solver};
 use deform_core::Real;
 use deform_materials::elastic::fixed_corotated::FixedCorotated;
 use deform_mpm::{
@@ -171,18 +171,19 @@ fn run_t<T: Real>(cfg: &BarConfig) -> BarRun {
     let mut out = vec![(0.0, tip(&s))];
     let mut exact = vec![(0.0, series(x_tip, 0.0))];
     let t0 = Instant::now();
-    let mut failure = None;
     let mut steps = 0;
-    while s.time() < period {
-        let dt = s.stable_dt().min(period - s.time() + 1e-12);
-        if let Err(e) = s.step(dt) {
-            failure = Some(e.to_string());
-            break;
-        }
-        steps += 1;
-        out.push((s.time(), tip(&s)));
-        exact.push((s.time(), series(x_tip, s.time())));
-    }
+    let run = run_until(
+        &mut s,
+        period,
+        0.0,
+        |s| s.stable_dt().min(period - s.time() + 1e-12),
+        |s| {
+            steps += 1;
+            out.push((s.time(), tip(s)));
+            exact.push((s.time(), series(x_tip, s.time())));
+        },
+    );
+    let failure = run.err().map(|e| e.to_string());
     let wall_s = t0.elapsed().as_secs_f64();
     // RMS over time, weighted by the step lengths (trapezoid).
     let mut num = 0.0;

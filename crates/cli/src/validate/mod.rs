@@ -14,6 +14,7 @@ pub mod plot;
 pub mod report;
 pub mod rubber_rings;
 pub mod scaling;
+pub mod signal;
 pub mod sph_analytic;
 pub mod sph_bench;
 pub mod sph_hourglass;

@@ -7,20 +7,17 @@
 
 use std::time::Instant;
 
-use super::sph_studies::{bar4000, cantilever_static_with, clamped_bar_with, period, BeamSetup};
-use deform_core::solver::{ProbeReading, Solver};
-use deform_sph::{BodySpec, Boundary, Centering, Integrator, ParticleSet, Probe, Region};
+use super::signal::period_upward;
+use super::sph_studies::{bar4000, cantilever_static_with, clamped_bar_with, BeamSetup};
+use deform_core::solver::{run_until, ProbeReading, Solver};
+use deform_sph::Integrator;
 use deform_sph::{SphParams, SphSolver};
 
 use super::{CaseResult, Report};
 
-/// The 8-node bar: a 1 cm cube, particles at its corners, E = 100 Pa, ν = 0,
-/// ρ = 100 kg/m³ (fixed corotated), face x = 0 fixed, the free face stretched by
-/// `stretch` L.
+/// The 8-node bar (`deform_sph::cases::eight_node_bar`) of fixed corotated E = 100 Pa,
+/// ν = 0, the free face stretched by `stretch` L.
 fn bar8(stretch: f64, integrator: Integrator) -> Result<SphSolver, String> {
-    let l = 0.01;
-    let set =
-        ParticleSet::lattice([0.0; 3], [l; 3], l, Centering::Node).map_err(|e| e.to_string())?;
     let law = deform_materials::registry()
         .create::<f64>(
             "fixed-corotated",
@@ -29,38 +26,11 @@ fn bar8(stretch: f64, integrator: Integrator) -> Result<SphSolver, String> {
                 .with("poisson_ratio", 0.0),
         )
         .map_err(|e| e.to_string())?;
-    let body = BodySpec {
-        particles: set,
-        material: law,
-        material_name: "bar".into(),
-        material_id: 0,
-        density: 100.0,
-        velocity: [0.0; 3],
-        angular_velocity: None,
-        initial_deformation: Some((
-            [[1.0 + stretch, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            [0.0; 3],
-        )),
-    };
-    let boundary = Boundary {
-        fixed: vec![Region::Box {
-            min: [-1.0; 3],
-            max: [0.0, 1.0, 1.0],
-        }],
-        probes: vec![Probe {
-            name: "free_end".into(),
-            region: Region::Box {
-                min: [l, -1.0, -1.0],
-                max: [1.0; 3],
-            },
-        }],
-        ..Default::default()
-    };
     let params = SphParams {
         integrator,
         ..Default::default()
     };
-    SphSolver::new(vec![body], params, boundary).map_err(|e| e.to_string())
+    deform_sph::cases::eight_node_bar(law, stretch, params).map_err(|e| e.to_string())
 }
 
 /// ω of the 8-node bar's free end over 0.5 s, and the amplitude at the end over the
@@ -71,13 +41,19 @@ fn bar8_omega(integrator: Integrator, dt: f64) -> Result<(f64, f64), String> {
     let (mut t, mut x) = (vec![0.0], Vec::new());
     s.probe_readings(&mut r);
     x.push(r[0].position[0]);
-    while s.time() < 0.5 - 1e-12 {
-        s.step(dt).map_err(|e| e.to_string())?;
-        s.probe_readings(&mut r);
-        t.push(s.time());
-        x.push(r[0].position[0]);
-    }
-    let p = period(&t, &x);
+    run_until(
+        &mut s,
+        0.5,
+        1e-12,
+        |_| dt,
+        |s| {
+            s.probe_readings(&mut r);
+            t.push(s.time());
+            x.push(r[0].position[0]);
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    let p = period_upward(&t, &x);
     let tail = &x[x.len() * 9 / 10..];
     let amp_end = tail.iter().map(|v| (v - 0.01).abs()).fold(0.0, f64::max);
     Ok((2.0 * std::f64::consts::PI / p, amp_end / 2e-5))

@@ -3,10 +3,11 @@
 //! Each compares with a closed form or a reference. They live here, with the other
 //! studies, so that the solver needs the built-in laws only in its tests.
 
+use super::signal::{period_from_crossings, period_upward};
 use std::sync::Arc;
 
 use deform_core::material::Params;
-use deform_core::solver::Solver;
+use deform_core::solver::{run_until, Solver};
 use deform_core::Material;
 
 use deform_sph::corrected_gradient::GradientOrder;
@@ -60,31 +61,19 @@ fn run(s: &mut SphSolver, dt: f64, t_end: f64) -> Result<(Vec<f64>, Vec<[f64; 3]
     let mut r = Vec::new();
     s.probe_readings(&mut r);
     let mut x = vec![r[0].position];
-    while s.time() < t_end - 1e-9 {
-        s.step(dt).map_err(|e| SphError::Scene(e.to_string()))?;
-        s.probe_readings(&mut r);
-        t.push(s.time());
-        x.push(r[0].position);
-    }
+    run_until(
+        s,
+        t_end,
+        1e-9,
+        |_| dt,
+        |s| {
+            s.probe_readings(&mut r);
+            t.push(s.time());
+            x.push(r[0].position);
+        },
+    )
+    .map_err(|e| SphError::Scene(e.to_string()))?;
     Ok((t, x))
-}
-
-/// Mean period from successive upward crossings of the mean of `s`, s (NaN with
-/// fewer than two crossings).
-pub fn period(t: &[f64], s: &[f64]) -> f64 {
-    let mean = s.iter().sum::<f64>() / s.len() as f64;
-    let mut c = Vec::new();
-    for k in 1..s.len() {
-        if s[k - 1] < mean && s[k] >= mean {
-            let a = s[k - 1] - mean;
-            let b = s[k] - mean;
-            c.push(t[k - 1] + (t[k] - t[k - 1]) * (-a / (b - a)));
-        }
-    }
-    if c.len() < 2 {
-        return f64::NAN;
-    }
-    (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64
 }
 
 /// A free-end trajectory of the 4000-particle bar.
@@ -151,27 +140,6 @@ pub fn bar4000_trajectory(
         wall_s,
         steps,
     })
-}
-
-/// Period from the crossings of the mean of `s` in both directions, s: the mean of
-/// c[k+2] − c[k], or 2 (c[1] − c[0]) with two crossings (NaN with fewer).
-pub fn period_from_crossings(t: &[f64], s: &[f64]) -> f64 {
-    let mean = s.iter().sum::<f64>() / s.len().max(1) as f64;
-    let mut c = Vec::new();
-    for k in 1..s.len() {
-        let (a, b) = (s[k - 1] - mean, s[k] - mean);
-        if (a < 0.0) != (b < 0.0) && a != b {
-            c.push(t[k - 1] + (t[k] - t[k - 1]) * (-a / (b - a)));
-        }
-    }
-    match c.len() {
-        0 | 1 => f64::NAN,
-        2 => 2.0 * (c[1] - c[0]),
-        _ => {
-            let d: Vec<f64> = c.windows(3).map(|w| w[2] - w[0]).collect();
-            d.iter().sum::<f64>() / d.len() as f64
-        }
-    }
 }
 
 /// The 4000-particle bar (5 m, E = 100, ρ = 100, ν = 0) released from ε0: returns
@@ -332,7 +300,7 @@ pub fn clamped_bar_with(bending: bool, dt: f64, setup: &BeamSetup) -> Result<f64
     let (t, x) = run(&mut s, dt, t_end)?;
     let comp = if bending { 1 } else { 0 };
     let sig: Vec<f64> = x.iter().map(|p| p[comp]).collect();
-    Ok(1.0 / period(&t, &sig))
+    Ok(1.0 / period_upward(&t, &sig))
 }
 
 /// Cantilever of length `l`, square section `h`, spacing h / `n_across` (cell-centred),
@@ -891,12 +859,15 @@ pub fn hourglass_study(
     s.probe_readings(&mut r);
     let y0 = r[0].position[1];
     let mut out = vec![(0.0, 0.0, s.hourglass_measure())];
-    while s.time() < t_end - 1e-12 {
-        if let Err(e) = s.step(dt) {
-            return Ok((out, Some(e.to_string())));
-        }
-        s.probe_readings(&mut r);
-        out.push((s.time(), r[0].position[1] - y0, s.hourglass_measure()));
-    }
-    Ok((out, None))
+    let run = run_until(
+        &mut s,
+        t_end,
+        1e-12,
+        |_| dt,
+        |s| {
+            s.probe_readings(&mut r);
+            out.push((s.time(), r[0].position[1] - y0, s.hourglass_measure()));
+        },
+    );
+    Ok((out, run.err().map(|e| e.to_string())))
 }

@@ -21,9 +21,10 @@
 
 use std::time::Instant;
 
+use super::signal::trajectory_period;
 use super::sph_studies::{bar4000_trajectory, neo_hookean_stretch};
 use deform_core::material::Params;
-use deform_core::solver::Solver;
+use deform_core::solver::{run_until, Solver};
 use deform_mpm::{Body, Collider, MaterialGroup, MpmParams, MpmSolver, Shape, Volume, Wall};
 use deform_sph::Integrator;
 
@@ -40,27 +41,6 @@ const EPS0: f64 = 0.2;
 
 /// A trajectory: (t, u) of the free end, s and m.
 pub type Trajectory = Vec<(f64, f64)>;
-
-/// Period from the crossings of the mean (both directions): the mean of
-/// c[k+2] − c[k] over all k, s (NaN with fewer than three crossings).
-pub fn period_from_crossings(traj: &[(f64, f64)]) -> f64 {
-    if traj.len() < 3 {
-        return f64::NAN;
-    }
-    let mean = traj.iter().map(|p| p.1).sum::<f64>() / traj.len() as f64;
-    let mut c = Vec::new();
-    for w in traj.windows(2) {
-        let (a, b) = (w[0].1 - mean, w[1].1 - mean);
-        if (a < 0.0) != (b < 0.0) && a != b {
-            c.push(w[0].0 + (w[1].0 - w[0].0) * (-a / (b - a)));
-        }
-    }
-    if c.len() < 3 {
-        return f64::NAN;
-    }
-    let d: Vec<f64> = c.windows(3).map(|w| w[2] - w[0]).collect();
-    d.iter().sum::<f64>() / d.len() as f64
-}
 
 /// Linear interpolation of a trajectory at `t`.
 fn at(traj: &[(f64, f64)], t: f64) -> f64 {
@@ -201,11 +181,14 @@ pub fn mpm_bar(cells: usize, a0: f64, t_end: f64) -> Result<(Trajectory, f64, us
     };
     let mut out = vec![(0.0, tip(&s))];
     let t0 = Instant::now();
-    while s.time() < t_end - 1e-12 {
-        let dt = s.stable_dt().min(t_end - s.time() + 1e-12);
-        s.step(dt).map_err(|e| e.to_string())?;
-        out.push((s.time(), tip(&s)));
-    }
+    run_until(
+        &mut s,
+        t_end,
+        1e-12,
+        |s| s.stable_dt().min(t_end - s.time() + 1e-12),
+        |s| out.push((s.time(), tip(s))),
+    )
+    .map_err(|e| e.to_string())?;
     Ok((out, t0.elapsed().as_secs_f64(), s.particle_count()))
 }
 
@@ -219,7 +202,7 @@ pub fn run(quick: bool, r: &mut Report) {
     let t_ref = Instant::now();
     let reference = reference_1d(2000, a0, L, t_end, 0.01);
     let ref_wall = t_ref.elapsed().as_secs_f64();
-    let p_ref = period_from_crossings(&reference);
+    let p_ref = trajectory_period(&reference);
     r.notes.push(format!(
         "20 N bar: 1D reference (2000 elements) period {p_ref:.4} s (linear theory 4L/c = 20 s), initial end displacement {u0:.4} m"
     ));
@@ -242,7 +225,7 @@ pub fn run(quick: bool, r: &mut Report) {
     match sph {
         Ok(tr) => {
             let traj: Trajectory = tr.t.iter().copied().zip(tr.u.iter().copied()).collect();
-            let p = period_from_crossings(&traj);
+            let p = trajectory_period(&traj);
             r.results.push(CaseResult::below(
                 case,
                 "sph",
@@ -279,7 +262,7 @@ pub fn run(quick: bool, r: &mut Report) {
     for &cells in cells_list {
         match mpm_bar(cells, a0, t_end) {
             Ok((traj, wall, n)) => {
-                let p = period_from_crossings(&traj);
+                let p = trajectory_period(&traj);
                 let res = format!("{cells} cells along L, {n} particles");
                 r.results.push(CaseResult::below(
                     case,
@@ -369,7 +352,7 @@ mod tests {
         // ε₀ = 0.002: the chain must give 4L/c = 20 s within 0.5 %.
         let a0 = neo_hookean_stretch(E, 0.002);
         let tr = reference_1d(400, a0, L, 41.0, 0.01);
-        let p = period_from_crossings(&tr);
+        let p = trajectory_period(&tr);
         assert!((p / 20.0 - 1.0).abs() < 0.005, "{p}");
     }
 
@@ -378,8 +361,8 @@ mod tests {
     fn reference_1d_convergence() {
         let a0 = neo_hookean_stretch(E, EPS0);
         for n in [1000, 2000, 4000, 8000] {
-            let p = period_from_crossings(&reference_1d(n, a0, L, 41.0, 0.01));
-            let q = period_from_crossings(&reference_1d(n, a0, L, 25.0, 0.01));
+            let p = trajectory_period(&reference_1d(n, a0, L, 41.0, 0.01));
+            let q = trajectory_period(&reference_1d(n, a0, L, 25.0, 0.01));
             eprintln!("{n} elements: period {p:.5} s (41 s window), {q:.5} s (25 s window)");
         }
     }

@@ -99,30 +99,9 @@ pub fn body(particles: ParticleSet, material: Arc<dyn Material<f64>>, density: f
     }
 }
 
-/// The 8-node bar (`docs/reference-cases.md`): cube L = 1 cm at the corners, face x = 0 fixed, probe on x = L.
+/// The 8-node bar (`deform_sph::cases::eight_node_bar`).
 pub fn bar8(material: Arc<dyn Material<f64>>, stretch: f64, params: SphParams) -> SphSolver {
-    let l = 0.01;
-    let set = ParticleSet::lattice([0.0; 3], [l; 3], l, Centering::Node).unwrap();
-    let mut b = body(set, material, 100.0);
-    b.initial_deformation = Some((
-        [[1.0 + stretch, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        [0.0; 3],
-    ));
-    let boundary = Boundary {
-        fixed: vec![Region::Box {
-            min: [-1.0, -1.0, -1.0],
-            max: [0.0, 1.0, 1.0],
-        }],
-        probes: vec![Probe {
-            name: "free_end".into(),
-            region: Region::Box {
-                min: [l, -1.0, -1.0],
-                max: [1.0, 1.0, 1.0],
-            },
-        }],
-        ..Default::default()
-    };
-    SphSolver::new(vec![b], params, boundary).unwrap()
+    deform_sph::cases::eight_node_bar(material, stretch, params).unwrap()
 }
 
 /// Times of successive upward zero crossings of s(t) (linear interpolation).
