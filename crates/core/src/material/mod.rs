@@ -25,6 +25,7 @@ pub mod invariants;
 pub mod isotropic;
 mod params;
 mod registry;
+mod via_f64;
 
 pub use error::MaterialError;
 pub use history::{HistoryLaw, Increment};
@@ -35,6 +36,7 @@ pub use params::{
 pub use registry::{
     Constructor, FactoryScalar, FnFactory, MaterialFactory, MaterialInfo, MaterialRegistry,
 };
+pub use via_f64::ViaF64;
 
 use crate::math::{Mat3, Mat9, Real};
 

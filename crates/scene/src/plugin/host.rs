@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use deform_core::material::{
     Material, MaterialError, MaterialFactory, MaterialInfo, MaterialRegistry, ParamSpec,
-    ParamValue, Params, PlasticState,
+    ParamValue, Params, PlasticState, ViaF64,
 };
 use deform_core::math::{Mat3, Mat9, Real};
 use deform_core::plugin::abi::{
@@ -351,7 +351,7 @@ impl MaterialFactory for PluginFactory {
         Ok(Arc::new(PluginMaterial::new(&self.lib, params)?))
     }
     fn create_f32(&self, params: Params) -> Result<Arc<dyn Material<f32>>, MaterialError> {
-        Ok(Arc::new(PluginMaterial::new(&self.lib, params)?))
+        Ok(Arc::new(ViaF64(PluginMaterial::new(&self.lib, params)?)))
     }
     fn gpu_wgsl(&self) -> Option<&str> {
         self.lib.gpu_wgsl()
@@ -359,7 +359,8 @@ impl MaterialFactory for PluginFactory {
 }
 
 /// One instance of a plugin law, usable as `Material<f64>` (one FFI call per batch, no
-/// copy) and `Material<f32>` (the batch converted to `f64` in a per-thread scratch).
+/// copy) and, through `deform_core::material::ViaF64`, as `Material<f32>` (the batch
+/// converted to `f64` in a per-thread scratch).
 ///
 /// The trait's methods cannot return errors (hot kernels), so a failed call (the law
 /// panicked, or returned NaN/∞ for a finite F in its domain) writes NaN to the outputs,
@@ -727,19 +728,6 @@ impl PluginMaterial {
     }
 }
 
-/// Per-thread f64 scratch of the f32 path: (F, dF, P, Ψ).
-type Scratch = (Vec<Mat3<f64>>, Vec<Mat3<f64>>, Vec<Mat3<f64>>, Vec<f64>);
-
-thread_local! {
-    static SCRATCH: std::cell::RefCell<Scratch> =
-        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new(), Vec::new())) };
-}
-
-thread_local! {
-    /// Per-thread f64 plastic states of the f32 path.
-    static STATES: std::cell::RefCell<Vec<PlasticState<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
 fn nan_mat<T: Real>() -> Mat3<T> {
     Mat3::from_element(T::lit(f64::NAN))
 }
@@ -832,129 +820,6 @@ impl Material<f64> for PluginMaterial {
                 0
             }
         }
-    }
-}
-
-fn widen(src: &[Mat3<f32>], dst: &mut Vec<Mat3<f64>>) {
-    dst.clear();
-    dst.extend(src.iter().map(|m| m.map(|x| x as f64)));
-}
-
-impl Material<f32> for PluginMaterial {
-    fn energy_density(&self, f: &Mat3<f32>) -> f32 {
-        Material::<f64>::energy_density(self, &f.map(|x| x as f64)) as f32
-    }
-    fn first_piola(&self, f: &Mat3<f32>) -> Mat3<f32> {
-        Material::<f64>::first_piola(self, &f.map(|x| x as f64)).map(|x| x as f32)
-    }
-    fn first_piola_differential(&self, f: &Mat3<f32>, df: &Mat3<f32>) -> Mat3<f32> {
-        Material::<f64>::first_piola_differential(self, &f.map(|x| x as f64), &df.map(|x| x as f64))
-            .map(|x| x as f32)
-    }
-    fn tangent(&self, f: &Mat3<f32>) -> Mat9<f32> {
-        Material::<f64>::tangent(self, &f.map(|x| x as f64)).map(|x| x as f32)
-    }
-    fn p_wave_modulus(&self) -> f32 {
-        self.p_wave as f32
-    }
-    fn take_error(&self) -> Option<MaterialError> {
-        self.take_recorded()
-    }
-    fn stress_bound(&self) -> Option<f32> {
-        self.stress_bound.map(|b| b as f32)
-    }
-    fn invertible(&self) -> bool {
-        self.invertible
-    }
-    fn has_plasticity(&self) -> bool {
-        self.plastic
-    }
-    fn plastic_return(
-        &self,
-        fe_trial: &Mat3<f32>,
-        state: &PlasticState<f32>,
-    ) -> Option<(Mat3<f32>, PlasticState<f32>)> {
-        let s = PlasticState {
-            plastic_strain: state.plastic_strain as f64,
-            volume_ratio: state.volume_ratio as f64,
-        };
-        Material::<f64>::plastic_return(self, &fe_trial.map(|x| x as f64), &s).map(|(f, s)| {
-            (
-                f.map(|x| x as f32),
-                PlasticState {
-                    plastic_strain: s.plastic_strain as f32,
-                    volume_ratio: s.volume_ratio as f32,
-                },
-            )
-        })
-    }
-    fn energy_density_batch(&self, f: &[Mat3<f32>], out: &mut [f32]) {
-        SCRATCH.with_borrow_mut(|(a, _, _, e)| {
-            widen(f, a);
-            e.clear();
-            e.resize(f.len(), 0.0);
-            Material::<f64>::energy_density_batch(self, a, e);
-            out.iter_mut()
-                .zip(e.iter())
-                .for_each(|(o, x)| *o = *x as f32);
-        })
-    }
-    fn first_piola_batch(&self, f: &[Mat3<f32>], out: &mut [Mat3<f32>]) {
-        SCRATCH.with_borrow_mut(|(a, _, c, _)| {
-            widen(f, a);
-            c.clear();
-            c.resize(f.len(), Mat3::zeros());
-            Material::<f64>::first_piola_batch(self, a, c);
-            out.iter_mut()
-                .zip(c.iter())
-                .for_each(|(o, x)| *o = x.map(|v| v as f32));
-        })
-    }
-    fn first_piola_differential_batch(
-        &self,
-        f: &[Mat3<f32>],
-        df: &[Mat3<f32>],
-        out: &mut [Mat3<f32>],
-    ) {
-        SCRATCH.with_borrow_mut(|(a, b, c, _)| {
-            widen(f, a);
-            widen(df, b);
-            c.clear();
-            c.resize(f.len(), Mat3::zeros());
-            Material::<f64>::first_piola_differential_batch(self, a, b, c);
-            out.iter_mut()
-                .zip(c.iter())
-                .for_each(|(o, x)| *o = x.map(|v| v as f32));
-        })
-    }
-    fn plastic_return_batch(&self, fe: &mut [Mat3<f32>], state: &mut [PlasticState<f32>]) -> usize {
-        if !self.plastic {
-            return 0;
-        }
-        // One call for the batch through the f64 path, which on failure records the
-        // error and sets Fe to NaN (so the failure reaches the solver's guards as in
-        // f64; a particle that does not flow keeps its f32 values exactly).
-        SCRATCH.with_borrow_mut(|(a, _, _, _)| {
-            STATES.with_borrow_mut(|s64| {
-                widen(fe, a);
-                s64.clear();
-                s64.extend(state.iter().map(|s| PlasticState {
-                    plastic_strain: s.plastic_strain as f64,
-                    volume_ratio: s.volume_ratio as f64,
-                }));
-                let flowed = Material::<f64>::plastic_return_batch(self, a, s64);
-                for ((f, s), (a, b)) in fe
-                    .iter_mut()
-                    .zip(state.iter_mut())
-                    .zip(a.iter().zip(s64.iter()))
-                {
-                    *f = a.map(|v| v as f32);
-                    s.plastic_strain = b.plastic_strain as f32;
-                    s.volume_ratio = b.volume_ratio as f32;
-                }
-                flowed
-            })
-        })
     }
 }
 

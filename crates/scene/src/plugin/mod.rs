@@ -3,7 +3,8 @@
 //! * [`host`]: the loader (libloading) of libraries built against
 //!   `deform_core::plugin` (the ABI and the export macro live there, so a plugin crate
 //!   compiles deform-core alone), and [`PluginMaterial`], the safe wrapper that
-//!   implements `Material<f64>` and `Material<f32>` with one FFI call per batch, checks
+//!   implements `Material<f64>` (and `Material<f32>` through
+//!   `deform_core::material::ViaF64`) with one FFI call per batch, checks
 //!   every result for NaN/∞ and names the plugin file in errors. [`LoadPlugins`] adds
 //!   `load_plugin` and `resolve` (search on `DEFORM_PLUGIN_PATH`) to the registry.
 //! * [`umat`]: the Abaqus UMAT bridge (`model = "umat"`): an existing Fortran user
