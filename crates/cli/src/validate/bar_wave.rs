@@ -5,7 +5,7 @@
 //! kₙ = (2n−1) π / (2L), ωₙ = c kₙ (at X = L this is the issue's
 //! Σ 8 ε₀ L cos(ωₙ t) / ((2n−1)² π²)).
 //!
-//! The report's bar: L = 5 m, E = 100 Pa, ρ = 100 kg/m³ (c = 1 m/s, period 20 s),
+//! The 5 m bar: L = 5 m, E = 100 Pa, ρ = 100 kg/m³ (c = 1 m/s, period 20 s),
 //! ε₀ = 0.002. The cross-section is 2 × 2 cells (with ν = 0 the 1D answer does not
 //! depend on it), 2 particles per cell per axis; the root is a sticky half-space
 //! collider at the bar's end. Error measure: the RMS over one period of the free end
@@ -14,7 +14,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use deform_core::solver::Solver;
+use deform_core::solver::{run_until, Solver};
 use deform_core::Real;
 use deform_materials::elastic::fixed_corotated::FixedCorotated;
 use deform_mpm::{
@@ -171,18 +171,19 @@ fn run_t<T: Real>(cfg: &BarConfig) -> BarRun {
     let mut out = vec![(0.0, tip(&s))];
     let mut exact = vec![(0.0, series(x_tip, 0.0))];
     let t0 = Instant::now();
-    let mut failure = None;
     let mut steps = 0;
-    while s.time() < period {
-        let dt = s.stable_dt().min(period - s.time() + 1e-12);
-        if let Err(e) = s.step(dt) {
-            failure = Some(e.to_string());
-            break;
-        }
-        steps += 1;
-        out.push((s.time(), tip(&s)));
-        exact.push((s.time(), series(x_tip, s.time())));
-    }
+    let run = run_until(
+        &mut s,
+        period,
+        0.0,
+        |s| s.stable_dt().min(period - s.time() + 1e-12),
+        |s| {
+            steps += 1;
+            out.push((s.time(), tip(s)));
+            exact.push((s.time(), series(x_tip, s.time())));
+        },
+    );
+    let failure = run.err().map(|e| e.to_string());
     let wall_s = t0.elapsed().as_secs_f64();
     // RMS over time, weighted by the step lengths (trapezoid).
     let mut num = 0.0;

@@ -4,6 +4,7 @@
 //! plots; [`report`] writes `validation.md`, `validation.json` and the SVGs.
 
 pub mod bar_wave;
+pub mod bench_cube;
 pub mod compression;
 pub mod conservation;
 pub mod free_fall;
@@ -13,6 +14,7 @@ pub mod plot;
 pub mod report;
 pub mod rubber_rings;
 pub mod scaling;
+pub mod signal;
 pub mod sph_analytic;
 pub mod sph_bench;
 pub mod sph_hourglass;
