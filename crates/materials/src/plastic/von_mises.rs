@@ -85,16 +85,31 @@ impl<T: Real> VonMises<T> {
 }
 
 /// True when ‖dev ln σ(Fe)‖ is certainly ≤ `limit` (see the module docs), decided from
-/// b = Fe Feᵀ without an SVD; false when it may not be (then the exact path decides).
-/// The bound is rigorous; a relative margin of √ε absorbs its own round-off.
+/// b̄ = J^(−2/3) Fe Feᵀ without an SVD; false when it may not be (then the exact path
+/// decides). The bound is rigorous; a relative margin of √ε absorbs its own round-off.
 #[inline]
 pub fn certainly_elastic<T: Real>(fe: &Mat3<T>, limit: T) -> bool {
-    let b = fe * fe.transpose();
-    let j2 = b.determinant();
-    if !(j2 > T::zero() && j2.is_finite()) {
-        return false;
+    match isochoric_left_cauchy_green(fe) {
+        Some(bbar) => certainly_elastic_bbar(&bbar, limit),
+        None => false,
     }
-    let bbar = b / j2.cbrt();
+}
+
+/// b̄ = Fe Feᵀ / (det Fe)^(2/3), or `None` for det Fe ≤ 0 or not finite (no plastic
+/// flow is defined there). The cheap test and the exact criterion share it, so a
+/// particle that the cheap test cannot call elastic pays for it once.
+#[inline]
+fn isochoric_left_cauchy_green<T: Real>(fe: &Mat3<T>) -> Option<Mat3<T>> {
+    let j = fe.determinant();
+    if !(j > T::zero() && j.is_finite()) {
+        return None;
+    }
+    Some(fe * fe.transpose() / (j * j).cbrt())
+}
+
+/// [`certainly_elastic`] from b̄: ‖dev e‖ ≤ ½ δ / (1 − δ) with δ = ‖b̄ − I‖_F.
+#[inline]
+fn certainly_elastic_bbar<T: Real>(bbar: &Mat3<T>, limit: T) -> bool {
     let mut d2 = T::zero();
     for r in 0..3 {
         for c in 0..3 {
@@ -115,11 +130,14 @@ impl<T: Real> PlasticModel<T> for VonMises<T> {
         state: &PlasticState<T>,
     ) -> Option<(Mat3<T>, PlasticState<T>)> {
         let two_mu = T::lit(2.0) * self.mu;
-        if certainly_elastic(fe, self.radius(state.plastic_strain) / two_mu) {
-            return None;
-        }
         let radius = self.radius(state.plastic_strain);
-        let (fe_new, dgamma) = match HenckyDeviator::of(fe) {
+        let bbar = isochoric_left_cauchy_green(fe);
+        if let Some(b) = &bbar {
+            if certainly_elastic_bbar(b, radius / two_mu) {
+                return None;
+            }
+        }
+        let (fe_new, dgamma) = match bbar.and_then(HenckyDeviator::from_bbar) {
             Some(h) => {
                 let f = two_mu * h.norm - radius;
                 if !(f > T::zero()) {
@@ -174,11 +192,12 @@ impl<T: Real> HenckyDeviator<T> {
     /// material never come near): the SVD route takes those.
     #[inline]
     fn of(fe: &Mat3<T>) -> Option<Self> {
-        let j = fe.determinant();
-        if !(j > T::zero() && j.is_finite()) {
-            return None;
-        }
-        let bbar = fe * fe.transpose() / (j * j).cbrt();
+        isochoric_left_cauchy_green(fe).and_then(Self::from_bbar)
+    }
+
+    /// [`HenckyDeviator::of`] from b̄ ([`isochoric_left_cauchy_green`]).
+    #[inline]
+    fn from_bbar(bbar: Mat3<T>) -> Option<Self> {
         let beta = sym3_eigenvalues(&bbar);
         if !(beta[0] > beta[2] * T::eps().cbrt() && beta[2].is_finite()) {
             return None;
