@@ -4,6 +4,11 @@
 //! blend, quadratic or cubic B-splines, explicit symplectic Euler, on a sparse grid of
 //! 4×4×4-node blocks allocated only where the particles are (`docs/mpm.md`).
 //!
+//! New here? Read [`reference`] first: the whole step as plain loops on a dense grid
+//! (≈ 100 lines, `f64`, the test oracle). `step.rs` is the same step for the optimised
+//! solver, its phase calls on one screen in the reference's order, one file per phase
+//! (`p2g.rs`, `grid_update.rs`, `g2p.rs`, `plastic.rs`, …).
+//!
 //! One step (`docs/mpm.md` has the details):
 //!
 //! ```text
@@ -64,6 +69,7 @@ pub mod reference;
 pub mod resolution;
 pub mod scene;
 mod solver;
+mod step;
 mod stress;
 mod tools;
 

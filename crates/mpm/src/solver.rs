@@ -12,15 +12,12 @@ use rayon::prelude::*;
 
 use crate::cfl::{current_wave_speed, stable_dt, Extremes};
 use crate::error::MpmError;
-use crate::g2p::{g2p, G2pSetup};
 use crate::grid::{Grid, LOCAL_NODES};
-use crate::grid_update::{grid_update, Partial, Walls};
-use crate::history::{energy_one, history_pass, kirchhoff_one};
+use crate::grid_update::Partial;
+use crate::history::{energy_one, kirchhoff_one};
 use crate::kernel::{Cubic, Quadratic, Stencil};
-use crate::p2g::{p2g, Ctx};
-use crate::params::{Body, Kernel, MaterialGroup, MpmParams, Probe, ToolContact, Transfer, Volume};
+use crate::params::{Body, Kernel, MaterialGroup, MpmParams, Probe, Transfer, Volume};
 use crate::particles::Particles;
-use crate::plastic::plastic_pass;
 
 #[derive(Clone, Debug)]
 pub(crate) struct ProbeState {
@@ -61,7 +58,7 @@ pub struct MpmSolver<T: Real> {
     pub(crate) cfl_scratch: Vec<Extremes>,
     pub(crate) flowed: usize,
     pool: Option<Arc<rayon::ThreadPool>>,
-    timings: PhaseTimes,
+    pub(crate) timings: PhaseTimes,
     /// Scratch of the particle push-out (`pushout.rs`).
     pub(crate) pushout_partials: Vec<[f64; 6]>,
     /// Per-particle normal contacts of the current step (`particle_contact.rs`).
@@ -512,186 +509,9 @@ impl<T: Real> MpmSolver<T> {
         }
     }
 
-    fn step_impl<K: Stencil, const AUX: usize>(&mut self, dt: f64) -> Result<(), StepError> {
-        let p = &self.params;
-        let origin = Vec3::from(p.domain_min).map(T::lit);
-        let ctx = Ctx {
-            origin,
-            dx: T::lit(p.dx),
-            inv_dx: T::lit(1.0 / p.dx),
-            dt: T::lit(dt),
-            d_inv: T::lit(K::D_INV_DX2 / (p.dx * p.dx)),
-        };
-        for pr in &mut self.probes {
-            pr.momentum_before = probe_momentum(&self.parts, &pr.ids);
-        }
-        let clock = std::time::Instant::now();
-        let mut lap = {
-            let mut last = clock;
-            move || {
-                let now = std::time::Instant::now();
-                let d = (now - last).as_secs_f64();
-                last = now;
-                d
-            }
-        };
-        self.grid
-            .bin::<K>(&self.parts.x, &origin, ctx.inv_dx, AUX > 0);
-        if self.steps % p.sort_every as u64 == 0 {
-            self.parts.permute(&self.grid.order);
-            for (k, o) in self.grid.order.iter_mut().enumerate() {
-                *o = k as u32;
-            }
-        }
-        self.timings.bin += lap();
-        let t_end = self.time + dt;
-        self.collider_states.clear();
-        self.collider_states
-            .extend(self.colliders.iter().map(|c| c.state(t_end)));
-        let particle_contact = p.tool_contact == ToolContact::Particle;
-        self.contact_wrenches.clear();
-        self.contact_wrenches
-            .resize(self.colliders.len(), Wrench::default());
-        if particle_contact {
-            crate::particle_contact::normal_pass(
-                &mut self.parts,
-                &self.collider_states,
-                dt,
-                p.dx,
-                &self.contact_stiffness,
-                &mut self.touch,
-                &mut self.pushout_partials,
-                &mut self.contact_wrenches,
-            );
-        }
-        p2g::<T, K, AUX>(&mut self.grid, &self.parts, &self.materials, &ctx);
-        if particle_contact {
-            crate::particle_contact::scatter::<T, K>(
-                &self.grid,
-                &self.parts,
-                &self.touch,
-                &origin,
-                ctx.inv_dx,
-                &mut self.node_touch,
-            );
-        } else {
-            self.node_touch.clear();
-        }
-        self.timings.p2g += lap();
-        let walls = Walls {
-            kind: p.wall,
-            t: p.wall_nodes(),
-            n: p.cells(),
-            friction: p.wall_friction,
-        };
-        let gravity = Vec3::from(p.gravity).map(T::lit);
-        grid_update(
-            &mut self.grid,
-            &ctx,
-            &gravity,
-            &walls,
-            &self.collider_states,
-            &self.node_touch,
-            p.domain_min,
-            p.dx,
-            &mut self.partials,
-        );
-        self.timings.grid_update += lap();
-        let nc = self.colliders.len() + 1;
-        let mut sums = [[0.0f64; 6]; 1];
-        for (ci, w) in self
-            .wrenches
-            .iter_mut()
-            .chain(std::iter::once(&mut self.wall_wrench))
-            .enumerate()
-        {
-            sums[0] = [0.0; 6];
-            for part in self.partials.chunks_exact(nc) {
-                for d in 0..6 {
-                    sums[0][d] += part[ci][d];
-                }
-            }
-            *w = Wrench {
-                force: [sums[0][0], sums[0][1], sums[0][2]],
-                torque: [sums[0][3], sums[0][4], sums[0][5]],
-            };
-        }
-        let setup = G2pSetup {
-            ctx,
-            flip_ratio: T::lit(p.flip_ratio),
-            invertible: &self.invertible,
-            lo: Vec3::from(p.domain_min).map(T::lit),
-            hi: Vec3::from(p.domain_max).map(T::lit),
-        };
-        let res = g2p::<T, K, AUX>(&self.grid, &mut self.parts, &setup);
-        if particle_contact {
-            // The normal impulses (before P2G) join the friction (grid update).
-            for (w, c) in self.wrenches.iter_mut().zip(&self.contact_wrenches) {
-                for d in 0..3 {
-                    w.force[d] += c.force[d];
-                    w.torque[d] += c.torque[d];
-                }
-            }
-        }
-        if p.particle_pushout {
-            crate::pushout::push_out(
-                &mut self.parts,
-                &self.colliders,
-                &self.collider_states,
-                dt,
-                p.dx,
-                if particle_contact { 0.25 * p.dx } else { 0.0 },
-                &mut self.pushout_partials,
-                &mut self.wrenches,
-            );
-        }
-        self.timings.g2p += lap();
-        self.flowed = if self.any_plastic {
-            let parts = &mut self.parts;
-            plastic_pass(
-                &mut parts.f,
-                &mut parts.plastic,
-                &parts.material,
-                &self.materials,
-                &self.plastic,
-            )
-        } else {
-            0
-        };
-        if self.any_history {
-            let inc = deform_core::material::Increment {
-                time: self.time,
-                dt,
-                number: self.steps + 1,
-            };
-            history_pass(&mut self.parts, &self.materials, &inc);
-        }
-        self.timings.plastic += lap();
-        self.timings.steps += 1;
-        self.time = t_end;
-        self.steps += 1;
-        self.vmax = res.vmax.to_f64();
-        self.update_wave_speed();
-        self.timings.cfl += lap();
-        for pr in &mut self.probes {
-            let after = probe_momentum(&self.parts, &pr.ids);
-            pr.force = std::array::from_fn(|d| (after[d] - pr.momentum_before[d]) / dt);
-        }
-        // A law that failed (a plugin) stops the step with its own message, even where
-        // its failure left no non-finite velocity for the G2P check (a failed plastic
-        // return sets only Fe to NaN): no frame of this state is written.
-        if let Some(e) = self.material_failure() {
-            return Err(e);
-        }
-        match res.bad {
-            None => Ok(()),
-            Some(slot) => Err(self.classify(slot)),
-        }
-    }
-
     /// The first failure a law recorded during the step, located at the first particle
     /// of that material whose state is not finite (else its first particle).
-    fn material_failure(&self) -> Option<StepError> {
+    pub(crate) fn material_failure(&self) -> Option<StepError> {
         let (m, why) = (0..self.materials.len())
             .find_map(|m| Some((m, self.materials[m].law.take_error()?)))?;
         let pa = &self.parts;
@@ -715,7 +535,7 @@ impl<T: Real> MpmSolver<T> {
         })
     }
 
-    fn classify(&self, slot: usize) -> StepError {
+    pub(crate) fn classify(&self, slot: usize) -> StepError {
         let pa = &self.parts;
         let particle = pa.id[slot] as usize;
         let mat = pa.material[slot] as usize;
@@ -771,18 +591,6 @@ impl<T: Real> MpmSolver<T> {
             position,
         }
     }
-}
-
-fn probe_momentum<T: Real>(parts: &Particles<T>, ids: &[u32]) -> [f64; 3] {
-    let mut p = [0.0; 3];
-    for &id in ids {
-        let s = parts.slot_of[id as usize] as usize;
-        let m = parts.mass[s].to_f64();
-        for d in 0..3 {
-            p[d] += m * parts.v[s][d].to_f64();
-        }
-    }
-    p
 }
 
 /// V⁰ from the grid number density (`Volume::FromGridDensity`), quadratic kernel.
