@@ -452,6 +452,7 @@ impl<T: Real> MpmSolver<T> {
     /// the same setup (same parameters, materials, particle count, colliders, probes).
     /// On error the solver is unchanged.
     pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), CheckpointError> {
+        self.pre.invalidate();
         if bytes.len() < 8 || bytes[..8] != MAGIC {
             return Err(CheckpointError::BadMagic);
         }

@@ -52,6 +52,7 @@
 pub mod bench;
 mod cfl;
 pub mod checkpoint;
+mod energy;
 mod error;
 mod g2p;
 mod grid;

@@ -44,6 +44,7 @@ pub(crate) fn p2g<T: Real, K: Stencil, const AUX: usize>(
     grid: &mut Grid<T>,
     parts: &Particles<T>,
     materials: &[MaterialGroup<T>],
+    pre: Option<(&[Mat3<T>], &[bool])>,
     ctx: &Ctx<T>,
 ) {
     let Grid {
@@ -70,6 +71,7 @@ pub(crate) fn p2g<T: Real, K: Stencil, const AUX: usize>(
                 idx,
                 parts,
                 materials,
+                pre,
                 ctx,
                 origin_node,
                 &mut local,
@@ -115,6 +117,7 @@ fn scatter_block<T: Real, K: Stencil, const AUX: usize>(
     idx: &[u32],
     parts: &Particles<T>,
     materials: &[MaterialGroup<T>],
+    pre: Option<(&[Mat3<T>], &[bool])>,
     ctx: &Ctx<T>,
     origin_node: [i32; 3],
     local: &mut [T::L4; LOCAL_NODES],
@@ -130,7 +133,12 @@ fn scatter_block<T: Real, K: Stencil, const AUX: usize>(
             n += 1;
         }
         let law = &*materials[mat as usize].law;
-        if let Some(h) = law.history() {
+        if let Some((tau, _)) = pre.filter(|(_, fused)| fused[mat as usize]) {
+            // τ of this state, written by the last step's end (`energy.rs`).
+            for j in 0..n {
+                tbuf[j] = tau[idx[k + j] as usize];
+            }
+        } else if let Some(h) = law.history() {
             // A law with a history: τ from the particle's row (`history.rs`).
             for j in 0..n {
                 tbuf[j] = kirchhoff_one(parts, h, idx[k + j] as usize);

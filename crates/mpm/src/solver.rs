@@ -69,6 +69,8 @@ pub struct MpmSolver<T: Real> {
     pub(crate) node_touch: Vec<crate::particle_contact::NodeTouch>,
     /// κ M per material for `particle_contact.rs` (M = ρ c₀², the P-wave modulus), Pa.
     pub(crate) contact_stiffness: Vec<f64>,
+    /// τ and Ψ of the end-of-step state, once diagnostics are read (`energy.rs`).
+    pub(crate) pre: crate::energy::Precomputed<T>,
 }
 
 /// Cumulative wall-clock seconds spent in each phase of the step since construction
@@ -375,6 +377,7 @@ impl<T: Real> MpmSolver<T> {
             .zip(&c_rest)
             .map(|(m, c)| crate::particle_contact::KAPPA * m.density * c * c)
             .collect();
+        let pre = crate::energy::Precomputed::new(&materials);
         Ok(Self {
             params,
             materials,
@@ -405,6 +408,7 @@ impl<T: Real> MpmSolver<T> {
             contact_wrenches: Vec::new(),
             contact_stiffness,
             node_touch: Vec::new(),
+            pre,
         })
     }
 
@@ -425,6 +429,7 @@ impl<T: Real> MpmSolver<T> {
 
     /// Mutable particle columns (to perturb a state in tests or drivers).
     pub fn particles_mut(&mut self) -> &mut Particles<T> {
+        self.pre.invalidate();
         &mut self.parts
     }
 
@@ -664,6 +669,8 @@ impl<T: Real> MpmSolver<T> {
             ..Default::default()
         };
         let mut psi = [T::zero(); 64];
+        // Ψ of the fused laws' particles, when the step's last pass wrote it (`energy.rs`).
+        let pre = self.pre.energy_at(self.steps);
         let mut k = range.start;
         while k < range.end {
             let mat = pa.material[k];
@@ -672,13 +679,14 @@ impl<T: Real> MpmSolver<T> {
                 e += 1;
             }
             let law = &self.materials[mat as usize].law;
-            match law.history() {
-                Some(h) => {
+            match (pre.filter(|(_, fused)| fused[mat as usize]), law.history()) {
+                (Some((psi_pre, _)), _) => psi[..e - k].copy_from_slice(&psi_pre[k..e]),
+                (None, Some(h)) => {
                     for i in k..e {
                         psi[i - k] = energy_one(pa, h, i);
                     }
                 }
-                None => law.energy_density_batch(&pa.f[k..e], &mut psi[..e - k]),
+                (None, None) => law.energy_density_batch(&pa.f[k..e], &mut psi[..e - k]),
             }
             for i in k..e {
                 s.psi += (pa.vol0[i] * psi[i - k]).to_f64();
@@ -812,6 +820,7 @@ impl<T: Real> Solver for MpmSolver<T> {
     }
 
     fn diagnostics(&self) -> Diagnostics {
+        self.pre.want();
         match &self.pool {
             Some(p) => p.install(|| self.diagnostics_impl()),
             None => self.diagnostics_impl(),

@@ -49,7 +49,8 @@ impl<T: Real> MpmSolver<T> {
 
         self.colliders_at(t_end);
         self.contact_normal_impulses(dt);
-        p2g::<T, K, AUX>(&mut self.grid, &self.parts, &self.materials, &ctx);
+        let pre = self.pre.stress_at(self.steps);
+        p2g::<T, K, AUX>(&mut self.grid, &self.parts, &self.materials, pre, &ctx);
         self.contact_scatter::<K>(&ctx);
         clock.lap(&mut self.timings.p2g);
 
@@ -69,6 +70,11 @@ impl<T: Real> MpmSolver<T> {
         self.vmax = res.vmax.to_f64();
         self.update_wave_speed();
         clock.lap(&mut self.timings.cfl);
+
+        // τ (for the next P2G) and Ψ (for the diagnostics) of the new state.
+        self.pre
+            .end_of_step(&self.parts, &self.materials, self.steps);
+        clock.lap(&mut self.timings.p2g);
 
         self.probes_after(dt);
         self.step_outcome(&res)
@@ -93,6 +99,7 @@ impl<T: Real> MpmSolver<T> {
             .bin::<K>(&self.parts.x, &ctx.origin, ctx.inv_dx, AUX > 0);
         if self.steps % self.params.sort_every as u64 == 0 {
             self.parts.permute(&self.grid.order);
+            self.pre.permute(&self.grid.order);
             for (k, o) in self.grid.order.iter_mut().enumerate() {
                 *o = k as u32;
             }

@@ -186,6 +186,18 @@ pub trait Material<T: Real>: Send + Sync {
         }
     }
 
+    /// τ ([`Material::kirchhoff_batch`]) and Ψ ([`Material::energy_density_batch`]) of
+    /// the same batch in one call, for a solver that needs both of one state (MPM's
+    /// series rows: the energy of the state the next step's stress comes from). Returns
+    /// false, writing nothing, for a law without a fused evaluation (the default); a
+    /// law that returns true writes bit for bit what the two separate calls write,
+    /// whatever the batch boundaries, and does so for every batch (an empty one too,
+    /// which is how a caller asks).
+    fn kirchhoff_energy_batch(&self, f: &[Mat3<T>], tau: &mut [Mat3<T>], psi: &mut [T]) -> bool {
+        let _ = (f, tau, psi);
+        false
+    }
+
     /// dP for a batch.
     fn first_piola_differential_batch(&self, f: &[Mat3<T>], df: &[Mat3<T>], out: &mut [Mat3<T>]) {
         debug_assert_eq!(f.len(), out.len());

@@ -117,6 +117,27 @@ impl<T: Real> Material<T> for FixedCorotated<T> {
             *o = tau;
         }
     }
+    /// Both of the above with one polar decomposition per particle (the same
+    /// arithmetic, so the same bits, particle by particle).
+    fn kirchhoff_energy_batch(&self, f: &[Mat3<T>], tau: &mut [Mat3<T>], psi: &mut [T]) -> bool {
+        debug_assert_eq!(f.len(), tau.len());
+        debug_assert_eq!(f.len(), psi.len());
+        let two_mu = T::lit(2.0) * self.mu;
+        let half = T::lit(0.5);
+        for ((t, e), fi) in tau.iter_mut().zip(psi.iter_mut()).zip(f) {
+            let r = polar_rotation(fi);
+            let j = fi.determinant();
+            let mut s = (fi - r) * fi.transpose() * two_mu;
+            let vol = self.lambda * j * (j - T::one());
+            s[(0, 0)] += vol;
+            s[(1, 1)] += vol;
+            s[(2, 2)] += vol;
+            *t = s;
+            let jm1 = j - T::one();
+            *e = self.mu * (fi - r).norm_squared() + half * self.lambda * jm1 * jm1;
+        }
+        true
+    }
 }
 
 /// Description for the registry.
@@ -169,5 +190,54 @@ mod tests {
                 "{f}: {p} vs {want}"
             );
         }
+    }
+
+    /// The fused τ and Ψ are bit for bit the separate batched calls, whatever the batch
+    /// boundaries (f64 and f32, inverted F included).
+    #[test]
+    fn fused_stress_and_energy_are_the_separate_calls_bit_for_bit() {
+        fn check<T: Real>() {
+            let law = FixedCorotated::<T>::new(3.0e4, 5.0e4);
+            let mut rng = Rng::new(23);
+            let fs: Vec<Mat3<T>> = (0..997)
+                .map(|k| {
+                    let s = if k % 5 == 0 { -0.4 } else { 1.0 };
+                    let f = rng.rotation()
+                        * (Mat3::identity() * s + Mat3::from_fn(|_, _| rng.uniform(-0.6, 0.6)));
+                    f.map(T::lit)
+                })
+                .collect();
+            let mut tau = vec![Mat3::zeros(); fs.len()];
+            let mut psi = vec![T::zero(); fs.len()];
+            law.kirchhoff_batch(&fs, &mut tau);
+            law.energy_density_batch(&fs, &mut psi);
+            assert!(law.kirchhoff_energy_batch(&[], &mut [], &mut []));
+            for batch in [1, 7, 32, 64, 997] {
+                let mut tau2 = vec![Mat3::zeros(); fs.len()];
+                let mut psi2 = vec![T::zero(); fs.len()];
+                for ((f, t), p) in fs
+                    .chunks(batch)
+                    .zip(tau2.chunks_mut(batch))
+                    .zip(psi2.chunks_mut(batch))
+                {
+                    assert!(law.kirchhoff_energy_batch(f, t, p));
+                }
+                let bits = |m: &Mat3<T>| m.iter().map(|x| x.to_f64().to_bits()).collect::<Vec<_>>();
+                for k in 0..fs.len() {
+                    assert_eq!(
+                        bits(&tau[k]),
+                        bits(&tau2[k]),
+                        "τ of particle {k}, batch {batch}"
+                    );
+                    assert_eq!(
+                        psi[k].to_f64().to_bits(),
+                        psi2[k].to_f64().to_bits(),
+                        "Ψ of particle {k}, batch {batch}"
+                    );
+                }
+            }
+        }
+        check::<f64>();
+        check::<f32>();
     }
 }

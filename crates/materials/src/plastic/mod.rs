@@ -144,6 +144,9 @@ impl<T: Real, E: Material<T>, P: PlasticModel<T>> Material<T> for Elastoplastic<
     fn kirchhoff_batch(&self, f: &[Mat3<T>], out: &mut [Mat3<T>]) {
         self.elastic.kirchhoff_batch(f, out)
     }
+    fn kirchhoff_energy_batch(&self, f: &[Mat3<T>], tau: &mut [Mat3<T>], psi: &mut [T]) -> bool {
+        self.elastic.kirchhoff_energy_batch(f, tau, psi)
+    }
     fn plastic_return_batch(&self, fe: &mut [Mat3<T>], state: &mut [PlasticState<T>]) -> usize {
         debug_assert_eq!(fe.len(), state.len());
         if !P::ACTIVE {
