@@ -8,7 +8,9 @@
 //! step therefore ends with one pass that writes τ and Ψ of every particle whose law
 //! evaluates them together ([`Material::kirchhoff_energy_batch`], bit for bit the
 //! separate calls) and has no history; the diagnostics read Ψ and the next P2G reads τ
-//! from it. Anything else (the first call, a law without the fused evaluation, a state
+//! from it. The pass runs inside the plastic pass's chunks (`plastic.rs`, right after
+//! the return, so no extra parallel region per step), or on its own when no law is
+//! plastic. Anything else (the first call, a law without the fused evaluation, a state
 //! changed through `particles_mut` or a restored checkpoint) computes them as before,
 //! so results are the same bits with or without the pass.
 
@@ -17,10 +19,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use deform_core::{Mat3, Material, Real};
 use rayon::prelude::*;
 
-use crate::particles::Particles;
 use crate::MaterialGroup;
 
-const CHUNK: usize = 1024;
+/// Particles per parallel task (the plastic pass's chunk).
+pub(crate) const CHUNK: usize = crate::plastic::CHUNK;
 
 /// τ and Ψ of the particles as a step left them (module docs).
 pub(crate) struct Precomputed<T: Real> {
@@ -93,42 +95,83 @@ impl<T: Real> Precomputed<T> {
         std::mem::swap(&mut self.psi, &mut self.scratch_psi);
     }
 
-    /// The pass at the end of step number `steps` (when wanted and some law is fused).
-    pub(crate) fn end_of_step(
-        &mut self,
-        parts: &Particles<T>,
-        materials: &[MaterialGroup<T>],
-        steps: u64,
-    ) {
+    /// Starts the pass of a step over `n` particles: `None` (and the values stale)
+    /// unless a caller reads the diagnostics and some law is fused; else the buffers to
+    /// fill ([`fill_run`], from the plastic pass's chunks or [`fill`]), after which
+    /// [`Self::finish`] marks them valid.
+    pub(crate) fn begin(&mut self, n: usize) -> Option<PassOut<'_, T>> {
         self.valid_at = None;
         if !self.wanted.load(Ordering::Relaxed) || !self.fused.iter().any(|&f| f) {
-            return;
+            return None;
         }
-        let n = parts.len();
         self.tau.resize(n, Mat3::zeros());
         self.psi.resize(n, T::zero());
-        let fused = &self.fused;
-        parts
-            .f
-            .par_chunks(CHUNK)
-            .zip(parts.material.par_chunks(CHUNK))
-            .zip(self.tau.par_chunks_mut(CHUNK))
-            .zip(self.psi.par_chunks_mut(CHUNK))
-            .for_each(|(((f, m), tau), psi)| {
-                let mut k = 0;
-                while k < m.len() {
-                    let id = m[k] as usize;
-                    let mut e = k + 1;
-                    while e < m.len() && m[e] as usize == id {
-                        e += 1;
-                    }
-                    if fused[id] {
-                        let law: &dyn Material<T> = &*materials[id].law;
-                        law.kirchhoff_energy_batch(&f[k..e], &mut tau[k..e], &mut psi[k..e]);
-                    }
-                    k = e;
-                }
-            });
+        Some(PassOut {
+            tau: &mut self.tau,
+            psi: &mut self.psi,
+            fused: &self.fused,
+        })
+    }
+
+    /// The buffers of [`Self::begin`] hold the state at step count `steps`.
+    pub(crate) fn finish(&mut self, steps: u64) {
         self.valid_at = Some(steps);
     }
+}
+
+/// The buffers of one pass ([`Precomputed::begin`]).
+pub(crate) struct PassOut<'a, T: Real> {
+    pub tau: &'a mut [Mat3<T>],
+    pub psi: &'a mut [T],
+    pub fused: &'a [bool],
+}
+
+/// τ and Ψ of one run of particles of material `id` (`f`, `tau`, `psi` the run's
+/// slots), if that material is fused.
+#[inline]
+pub(crate) fn fill_run<T: Real>(
+    materials: &[MaterialGroup<T>],
+    fused: &[bool],
+    id: usize,
+    f: &[Mat3<T>],
+    tau: &mut [Mat3<T>],
+    psi: &mut [T],
+) {
+    if fused[id] {
+        let law: &dyn Material<T> = &*materials[id].law;
+        law.kirchhoff_energy_batch(f, tau, psi);
+    }
+}
+
+/// The pass on its own (when no plastic pass runs), in chunks of runs of one material.
+pub(crate) fn fill<T: Real>(
+    out: PassOut<'_, T>,
+    f: &[Mat3<T>],
+    material: &[u32],
+    materials: &[MaterialGroup<T>],
+) {
+    let fused = out.fused;
+    f.par_chunks(CHUNK)
+        .zip(material.par_chunks(CHUNK))
+        .zip(out.tau.par_chunks_mut(CHUNK))
+        .zip(out.psi.par_chunks_mut(CHUNK))
+        .for_each(|(((f, m), tau), psi)| {
+            let mut k = 0;
+            while k < m.len() {
+                let id = m[k] as usize;
+                let mut e = k + 1;
+                while e < m.len() && m[e] as usize == id {
+                    e += 1;
+                }
+                fill_run(
+                    materials,
+                    fused,
+                    id,
+                    &f[k..e],
+                    &mut tau[k..e],
+                    &mut psi[k..e],
+                );
+                k = e;
+            }
+        });
 }

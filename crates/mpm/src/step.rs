@@ -71,11 +71,6 @@ impl<T: Real> MpmSolver<T> {
         self.update_wave_speed();
         clock.lap(&mut self.timings.cfl);
 
-        // τ (for the next P2G) and Ψ (for the diagnostics) of the new state.
-        self.pre
-            .end_of_step(&self.parts, &self.materials, self.steps);
-        clock.lap(&mut self.timings.p2g);
-
         self.probes_after(dt);
         self.step_outcome(&res)
     }
@@ -238,21 +233,32 @@ impl<T: Real> MpmSolver<T> {
         res
     }
 
-    /// The plastic return (`plastic.rs`) and the history update of laws with a
-    /// history (`history.rs`).
+    /// The plastic return (`plastic.rs`) with, once the diagnostics are read, τ and Ψ
+    /// of the new state (`energy.rs`, in the same chunks), then the history update of
+    /// laws with a history (`history.rs`; their particles are not in the τ and Ψ pass).
     fn plastic_and_history(&mut self, dt: f64) {
+        let parts = &mut self.parts;
+        let mut pre = self.pre.begin(parts.len());
+        let with_pre = pre.is_some();
         self.flowed = if self.any_plastic {
-            let parts = &mut self.parts;
             plastic_pass(
                 &mut parts.f,
                 &mut parts.plastic,
                 &parts.material,
                 &self.materials,
                 &self.plastic,
+                pre.take(),
             )
         } else {
             0
         };
+        if let Some(out) = pre {
+            crate::energy::fill(out, &parts.f, &parts.material, &self.materials);
+        }
+        if with_pre {
+            // They hold the state the step leaves (its count after the increment).
+            self.pre.finish(self.steps + 1);
+        }
         if self.any_history {
             let inc = deform_core::material::Increment {
                 time: self.time,

@@ -28,7 +28,7 @@ fn block(lo: [f64; 3], n: usize, h: f64, material: usize) -> Body {
     Body::new(material, x, Volume::Uniform(h * h * h))
 }
 
-fn solver(threads: usize) -> MpmSolver<f64> {
+fn solver(threads: usize, plastic: bool) -> MpmSolver<f64> {
     let dx = 1.0 / 32.0;
     let mut params = MpmParams::new([0.0; 3], [1.0; 3], dx);
     params.threads = Some(threads);
@@ -44,10 +44,15 @@ fn solver(threads: usize) -> MpmSolver<f64> {
         },
         density: 1000.0,
     };
+    let first: Arc<dyn deform_core::Material<f64>> = if plastic {
+        Arc::new(dough)
+    } else {
+        Arc::new(FixedCorotated::<f64>::new(mu, lambda))
+    };
     let materials = vec![
         MaterialGroup {
             name: "dough".into(),
-            law: Arc::new(dough),
+            law: first,
             density: 1000.0,
         },
         MaterialGroup {
@@ -103,11 +108,11 @@ fn diag_bits(d: &Diagnostics) -> Vec<u64> {
     .collect()
 }
 
-/// Steps `n` times; with `read`, reads the diagnostics after every step; with `poke`,
+/// Steps 40 times (`plastic`: the first block is von Mises dough, else elastic); with `read`, reads the diagnostics after every step; with `poke`,
 /// scales F of every 7th particle by 1.001 (through `particles_mut`) after step 10.
 /// Returns the state's bits and the diagnostics' bits at the end.
-fn run(threads: usize, read: bool, poke: bool) -> (Vec<u64>, Vec<u64>, f64) {
-    let mut s = solver(threads);
+fn run(threads: usize, read: bool, poke: bool, plastic: bool) -> (Vec<u64>, Vec<u64>, f64) {
+    let mut s = solver(threads, plastic);
     let mut energy = 0.0;
     for k in 0..40 {
         s.step(2e-4).unwrap();
@@ -133,29 +138,38 @@ fn run(threads: usize, read: bool, poke: bool) -> (Vec<u64>, Vec<u64>, f64) {
 
 #[test]
 fn reading_the_diagnostics_every_step_changes_no_bit() {
-    let (plain, plain_d, _) = run(2, false, false);
-    let (read, read_d, e) = run(2, true, false);
+    // With a plastic law (the pass runs in the plastic pass's chunks) and without one
+    // (the pass runs on its own).
+    for plastic in [true, false] {
+        same_bits(plastic);
+    }
+}
+
+fn same_bits(plastic: bool) {
+    let (plain, plain_d, _) = run(2, false, false, plastic);
+    let (read, read_d, e) = run(2, true, false, plastic);
     assert!(e > 0.0, "the blocks should be strained ({e})");
     assert!(
         plain == read,
         "the state differs when the diagnostics are read"
     );
     assert_eq!(plain_d, read_d, "the diagnostics differ");
-    let (one, one_d, _) = run(1, true, false);
+    let (one, one_d, _) = run(1, true, false, plastic);
     assert!(one == read, "1 and 2 threads differ");
     assert_eq!(one_d, read_d);
 }
 
 #[test]
 fn a_state_changed_from_outside_is_not_read_from_the_pass() {
-    let (plain, plain_d, _) = run(2, false, true);
-    let (read, read_d, _) = run(2, true, true);
+    let plastic = true;
+    let (plain, plain_d, _) = run(2, false, true, plastic);
+    let (read, read_d, _) = run(2, true, true, plastic);
     assert!(
         plain == read,
         "the state differs when the diagnostics are read"
     );
     assert_eq!(plain_d, read_d);
     // And the poke did change the run.
-    let (unpoked, _, _) = run(2, true, false);
+    let (unpoked, _, _) = run(2, true, false, plastic);
     assert!(unpoked != read);
 }
