@@ -246,6 +246,42 @@ pub fn error(measure: &Measure, reference: &Series, run: &Series) -> Result<Erro
     })
 }
 
+/// `s` with each force column (`…_fx`, `…_fy`, `…_fz`) replaced by its centred moving
+/// average over `width` seconds: the mean of the rows whose time lies within ± width / 2
+/// of the row's (fewer rows near the ends). Scored against `s` with [`error`], it gives
+/// the error of a trace that has every mean of `s` right but none of its oscillations
+/// faster than `width`: the floor of a run that does not carry them (`docs/benchmarks.md`,
+/// "What the coarse pinch's error is made of"). `width` ≤ 0 (or NaN) leaves `s` as it is.
+pub fn smoothed(s: &Series, width: f64) -> Result<Series, String> {
+    let t = times(s, "series")?;
+    let mut out = s.clone();
+    if width.is_nan() || width <= 0.0 {
+        return Ok(out);
+    }
+    let half = 0.5 * width;
+    let force_cols: Vec<usize> = (0..s.columns.len())
+        .filter(|&k| {
+            ["_fx", "_fy", "_fz"]
+                .iter()
+                .any(|x| s.columns[k].ends_with(x))
+        })
+        .collect();
+    // Prefix sums per column: each window's mean in O(1).
+    for &k in &force_cols {
+        let mut prefix = Vec::with_capacity(t.len() + 1);
+        prefix.push(0.0);
+        for r in &s.rows {
+            prefix.push(prefix[prefix.len() - 1] + r[k]);
+        }
+        for (i, &ti) in t.iter().enumerate() {
+            let a = t.partition_point(|&x| x < ti - half);
+            let b = t.partition_point(|&x| x <= ti + half);
+            out.rows[i][k] = (prefix[b] - prefix[a]) / (b - a) as f64;
+        }
+    }
+    Ok(out)
+}
+
 /// Which points (real-time factor, error) are Pareto-optimal: no other point is at
 /// least as fast and at least as accurate and better in one of the two. Points with a
 /// non-finite coordinate are never optimal and dominate nothing.

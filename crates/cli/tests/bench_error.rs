@@ -1,7 +1,7 @@
 //! The error measure of `deform bench --scene` (`deform_cli::front_error`): a pure
 //! function of two series tables.
 
-use deform_cli::front_error::{error, pareto, Measure, Series};
+use deform_cli::front_error::{error, pareto, smoothed, Measure, Series};
 
 /// A pinch-like series: two fingers' forces (x only) and the centre of mass, at `times`.
 fn series(times: &[f64], grip: impl Fn(f64) -> f64, lift: impl Fn(f64) -> f64) -> Series {
@@ -163,4 +163,44 @@ fn pareto_keeps_the_points_nothing_beats() {
         (2.0, 0.5),
     ];
     assert_eq!(pareto(&pts), [true, true, false, true, false, false, true]);
+}
+
+/// The moving-average floor: zero for a zero width (the series itself), the constant
+/// part of a trace kept, and a ringing of amplitude A about it (averaged out over its
+/// period) scored at A / √2 over the peak.
+#[test]
+fn the_smoothed_reference_keeps_the_mean_and_removes_the_ringing() {
+    let t = grid(4000, 1e-4);
+    let period = 0.01;
+    let ringing = |t: f64| 3.0 + 0.5 * (2.0 * std::f64::consts::PI * t / period).sin();
+    let reference = series(&t, ringing, |_| 0.0);
+    let m = grip_measure((0.0, 0.4));
+    let same = smoothed(&reference, 0.0).unwrap();
+    assert_eq!(same, reference);
+    assert_eq!(error(&m, &reference, &same).unwrap().error, 0.0);
+    let smooth = smoothed(&reference, period).unwrap();
+    // Away from the ends the average over one period (101 rows of a 100-row period)
+    // is the mean, 3 N, to within 0.5 N / 101.
+    let left = smooth.column("left_fx").unwrap();
+    for (i, &ti) in t.iter().enumerate() {
+        if ti > period && ti < 0.4 - period {
+            assert!((left[i] - 3.0).abs() < 6e-3, "t = {ti}: {}", left[i]);
+        }
+    }
+    // Columns that are not forces are untouched.
+    assert_eq!(
+        smooth.column("com_y").unwrap(),
+        reference.column("com_y").unwrap()
+    );
+    let floor = error(&m, &reference, &smooth).unwrap();
+    let want = 0.5 / 2f64.sqrt() / 3.5;
+    assert!(
+        (floor.error - want).abs() < 0.01 * want,
+        "floor {} against {want}",
+        floor.error
+    );
+    // A constant trace has no floor.
+    let flat = series(&t, |_| 2.0, |_| 0.0);
+    let e = error(&m, &flat, &smoothed(&flat, period).unwrap()).unwrap();
+    assert!(e.error < 1e-12, "{}", e.error);
 }

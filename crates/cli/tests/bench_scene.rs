@@ -104,9 +104,23 @@ fn the_pinch_error_grows_with_dx_and_is_zero_against_itself() {
 
     // The reference reused from the first sweep gives the same errors (the runs are
     // deterministic), without running it again.
+    // (With --floor-window, front.md also scores the reference's own moving average.)
     let out2 = dir.join("front2");
-    let o = coarse_pinch(&out2, &["--reference", out.to_str().unwrap()]);
+    let o = coarse_pinch(
+        &out2,
+        &[
+            "--reference",
+            out.to_str().unwrap(),
+            "--floor-window",
+            "0.01",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out2.join("front.md")).unwrap();
+    assert!(
+        md.contains("its own 10.0 ms centred moving average scores 0."),
+        "{md}"
+    );
     assert!(
         !out2.join("reference").exists(),
         "the reference was not rerun"

@@ -99,6 +99,11 @@ pub struct BenchArgs {
     /// With --scene: the error the best point must not exceed.
     #[arg(long, value_name = "E", default_value_t = 0.1)]
     pub target_error: f64,
+    /// With --scene: also score the reference's own centred moving average over this
+    /// many seconds against the reference (the error of a trace with every mean right
+    /// but none of the reference's oscillations faster than that), in front.md.
+    #[arg(long, value_name = "S")]
+    pub floor_window: Option<f64>,
     /// With --scene: keep every run's frames (deleted after the run by default; the
     /// timing includes writing them either way).
     #[arg(long)]
@@ -125,6 +130,7 @@ impl BenchArgs {
             (!self.tools.is_empty(), "--tools"),
             (self.threads != 2, "--threads"),
             (self.target_error != 0.1, "--target-error"),
+            (self.floor_window.is_some(), "--floor-window"),
             (self.keep_frames, "--keep-frames"),
             (self.force, "--force"),
         ];

@@ -651,8 +651,23 @@ pub fn run(args: &BenchArgs, scene_path: &Path) -> Result<(), CliError> {
     let ref_self = front_error::error(&measure, &ref_series, &ref_series)
         .map_err(|e| CliError::input(format!("--reference {}: {e}", ref_dir.display())))?;
     let mtext = measure_text(&measure);
+    let floor = match args.floor_window {
+        Some(w) => {
+            let smooth = front_error::smoothed(&ref_series, w)
+                .and_then(|m| front_error::error(&measure, &ref_series, &m))
+                .map_err(|e| CliError::input(format!("--floor-window: {e}")))?;
+            Some((w, smooth.error))
+        }
+        None => None,
+    };
+    let floor_text = floor.map_or(String::new(), |(w, e)| {
+        format!(
+            "; its own {:.1} ms centred moving average scores {e:.4} against it (the floor of a run without the reference's faster oscillations)",
+            w * 1e3
+        )
+    });
     eprintln!(
-        "[{:7.1} s] reference: {ref_desc}; peak {:.4} N{}",
+        "[{:7.1} s] reference: {ref_desc}; peak {:.4} N{}{floor_text}",
         t0.elapsed().as_secs_f64(),
         ref_self.peak,
         ref_self
@@ -670,6 +685,7 @@ pub fn run(args: &BenchArgs, scene_path: &Path) -> Result<(), CliError> {
         reference_load,
         reference_peak: ref_self.peak,
         reference_lift: ref_self.lift,
+        floor_text,
         threads,
         target_error: args.target_error,
         command: bench_command(args, scene_path),
@@ -787,6 +803,8 @@ struct Header {
     reference_load: String,
     reference_peak: f64,
     reference_lift: Option<f64>,
+    /// `--floor-window`'s sentence (empty without it).
+    floor_text: String,
     threads: usize,
     target_error: f64,
     command: String,
@@ -849,6 +867,9 @@ fn bench_command(args: &BenchArgs, scene: &Path) -> String {
                 "tool-force"
             }
         );
+    }
+    if let Some(w) = args.floor_window {
+        let _ = write!(c, " --floor-window {w}");
     }
     let _ = write!(c, " --threads {}", args.threads);
     c
@@ -934,7 +955,7 @@ fn write_outputs(out: &Path, h: &Header, points: &mut [Point], last: bool) -> Re
         ),
     };
     let doc = format!(
-        "# deform bench --scene {}\n\nCommand: `{}`\n\nError: {}.\n\nReference: {} (`{}`, load {}); peak {:.4} N{}.\n\nEach point ran with {} thread(s); the real-time factor is simulated time / wall time with the series and frames written (`summary.json` `real_time_factor`); \"does its job\" = completed, whole{}.\n\n{md}\n{best_text}.\n\n![front](front.svg)\n\nCommands:\n\n{}",
+        "# deform bench --scene {}\n\nCommand: `{}`\n\nError: {}.\n\nReference: {} (`{}`, load {}); peak {:.4} N{}{}.\n\nEach point ran with {} thread(s); the real-time factor is simulated time / wall time with the series and frames written (`summary.json` `real_time_factor`); \"does its job\" = completed, whole{}.\n\n{md}\n{best_text}.\n\n![front](front.svg)\n\nCommands:\n\n{}",
         h.scene,
         h.command,
         h.measure,
@@ -944,6 +965,7 @@ fn write_outputs(out: &Path, h: &Header, points: &mut [Point], last: bool) -> Re
         h.reference_peak,
         h.reference_lift
             .map_or(String::new(), |l| format!(", lift {:.2} mm", l * 1e3)),
+        h.floor_text,
         h.threads,
         if grip {
             ", and lifts at least half the reference's lift"
