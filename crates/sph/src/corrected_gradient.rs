@@ -6,7 +6,7 @@
 //!
 //! * L_i = (Σ_j V_j g_ij ⊗ X_ij)⁻¹ (Bonet & Lok 1999, "Variational and momentum
 //!   preservation aspects of SPH formulations", eq. 39; the MLS form of the source
-//!   report's eq. 5 is the same first-order consistent gradient);
+//!   source document's eq. 5 is the same first-order consistent gradient);
 //! * b_ij = V_j L_i g_ij (the corrected gradient times the volume), c_i = Σ_j b_ij;
 //! * F_i = Σ_j (x_j − x_i) ⊗ b_ij, exact for every affine motion x = A X + t
 //!   (Σ_j X_ij ⊗ b_ij = I by construction).

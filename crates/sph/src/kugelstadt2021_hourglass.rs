@@ -2,7 +2,7 @@
 //!
 //! The corrected gradient F_i sees only the affine part of the motion of i's stencil;
 //! every non-affine pattern that leaves all F_i unchanged costs no elastic energy and
-//! grows unchecked (the "flipping and noise" of the source report). Ganzenmüller 2015
+//! grows unchecked (the "flipping and noise" of the source document). Ganzenmüller 2015
 //! ("An hourglass control algorithm for Lagrangian Smooth Particle Hydrodynamics",
 //! CMAME 286) measures it by the error vector of each pair,
 //!

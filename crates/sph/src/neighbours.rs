@@ -4,7 +4,7 @@
 //! Two rules (`docs/sph.md`):
 //! * [`NeighbourRule::FixedRadius`]: every particle's neighbours are the others within
 //!   the support radius h (a symmetric graph);
-//! * [`NeighbourRule::Report`]: the adaptive rule (`neighbour_rule = "adaptive"`), per particle: neighbours within
+//! * [`NeighbourRule::Adaptive`]: the adaptive rule (`neighbour_rule = "adaptive"`), per particle: neighbours within
 //!   τ_i = `factor` × (distance to the closest particle), the kernel radius
 //!   h_i = `h_factor` × (distance to the farthest of them) (defaults 4.5 and 1.01). The
 //!   graph need not be symmetric; the force assembly does not assume it.
@@ -23,7 +23,7 @@ pub enum NeighbourRule {
     },
     /// The adaptive rule: τ_i = `factor` × closest distance, h_i = `h_factor` × farthest
     /// neighbour distance.
-    Report {
+    Adaptive {
         /// Multiple of the closest-neighbour distance that bounds the search (4.5).
         factor: f64,
         /// Multiple of the farthest neighbour distance giving the kernel radius (1.01).
@@ -98,7 +98,7 @@ impl NeighbourLists {
                     radius[i] = h;
                 }
             }
-            NeighbourRule::Report { factor, h_factor } => {
+            NeighbourRule::Adaptive { factor, h_factor } => {
                 let closest = closest_distances(x0);
                 let tau_max = closest.iter().fold(0.0f64, |a, &d| a.max(d * factor));
                 let grid = CellGrid::new(x0, tau_max.max(f64::MIN_POSITIVE));
@@ -262,7 +262,7 @@ mod tests {
         }
         for rule in [
             NeighbourRule::FixedRadius { h: 0.17 },
-            NeighbourRule::Report {
+            NeighbourRule::Adaptive {
                 factor: 4.5,
                 h_factor: 1.01,
             },
@@ -272,7 +272,7 @@ mod tests {
             for i in 0..x.len() {
                 let tau = match rule {
                     NeighbourRule::FixedRadius { h } => h,
-                    NeighbourRule::Report { factor, .. } => factor * closest[i],
+                    NeighbourRule::Adaptive { factor, .. } => factor * closest[i],
                 };
                 let brute: Vec<u32> = (0..x.len())
                     .filter(|&j| j != i && (x[j] - x[i]).norm() <= tau)

@@ -17,7 +17,7 @@ pub enum Integrator {
     /// Implicit Newmark average acceleration (β = ¼, γ = ½) by Newton on the same
     /// potential with weight 1/(β dt²) (no numerical damping).
     Newmark,
-    /// The source report's linearised implicit scheme (its eq. 12): backward Euler with
+    /// The source document's linearised implicit scheme (its eq. 12): backward Euler with
     /// exactly one Newton solve per step and no line search.
     Linearised,
 }
@@ -57,12 +57,12 @@ pub enum Support {
     Radius(f64),
     /// A fixed radius of `k` × the median closest-neighbour distance.
     Spacings(f64),
-    /// The source report's rule (τ = `factor` × closest distance, h = `h_factor` × farthest
+    /// The source document's adaptive rule (τ = `factor` × closest distance, h = `h_factor` × farthest
     /// neighbour), per particle.
-    Report {
-        /// 4.5 in the report.
+    Adaptive {
+        /// 4.5 in the source document.
         factor: f64,
-        /// 1.01 in the report.
+        /// 1.01 in the source document.
         h_factor: f64,
     },
 }

@@ -91,7 +91,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
             (None, Some(h)) => Support::Radius(h),
             (None, None) => Support::default(),
         },
-        deform_scene::sph::ADAPTIVE => Support::Report {
+        deform_scene::sph::ADAPTIVE => Support::Adaptive {
             factor: s.adaptive_factor.unwrap_or(4.5),
             h_factor: s.adaptive_h_factor.unwrap_or(1.01),
         },
@@ -135,7 +135,7 @@ pub fn params(scene: &Scene, s: &SphSection) -> Result<SphParams, SphError> {
         Support::Radius(h) => {
             positive("support_radius", h, " (m)")?;
         }
-        Support::Report { factor, h_factor } => {
+        Support::Adaptive { factor, h_factor } => {
             above_one("adaptive_factor", factor)?;
             above_one("adaptive_h_factor", h_factor)?;
         }

@@ -190,8 +190,8 @@ impl SphSolver {
             Support::Spacings(k) if k > 0.0 && k.is_finite() => {
                 NeighbourRule::FixedRadius { h: k * spacing }
             }
-            Support::Report { factor, h_factor } if factor > 1.0 && h_factor > 1.0 => {
-                NeighbourRule::Report { factor, h_factor }
+            Support::Adaptive { factor, h_factor } if factor > 1.0 && h_factor > 1.0 => {
+                NeighbourRule::Adaptive { factor, h_factor }
             }
             s => {
                 return Err(invalid(

@@ -24,7 +24,7 @@ fn forces_are_minus_energy_gradient() {
         (KernelKind::Cosine, Support::Spacings(1.8), 0.3, Linear),
         (
             KernelKind::Cosine,
-            Support::Report {
+            Support::Adaptive {
                 factor: 2.5,
                 h_factor: 1.01,
             },
@@ -241,7 +241,7 @@ fn bar8_free_face_force_is_ea_dx_over_l() {
         SphParams::default(),
         SphParams {
             kernel: KernelKind::Cosine,
-            support: Support::Report {
+            support: Support::Adaptive {
                 factor: 4.5,
                 h_factor: 1.01,
             },

@@ -252,7 +252,7 @@ fn adaptive_rule_and_its_old_spelling_give_the_same_scene() {
     assert_eq!(support(&new), support(&old));
     assert_eq!(
         support(&new),
-        deform_sph::Support::Report {
+        deform_sph::Support::Adaptive {
             factor: 3.5,
             h_factor: 1.02
         }

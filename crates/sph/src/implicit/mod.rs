@@ -10,7 +10,7 @@
 //!   v_{n+1} = v_n + dt ((1 − γ) a_n + γ a_{n+1}) (Newmark 1959; the minimisation form is
 //!   Kane, Marsden, Ortiz & West 2000, "Variational integrators and the Newmark
 //!   algorithm").
-//! * Linearised (the source report's eq. 12): backward Euler with one Newton solve.
+//! * Linearised (the source document's eq. 12): backward Euler with one Newton solve.
 //!
 //! c is the mass-proportional damping coefficient (the damping force −c m v_{n+1} with
 //! v_{n+1} ≈ (x − x_n)/dt, also used with Newmark).
