@@ -6,7 +6,7 @@
 use deform_core::collider::Collider;
 use deform_core::Vec3;
 
-use crate::boundary::Kinematic;
+use crate::boundary::{Contact, Kinematic};
 use crate::forces::Model;
 use crate::params::SphParams;
 
@@ -27,7 +27,26 @@ pub(crate) struct PenaltyContact<'a> {
     pub active: bool,
 }
 
-impl PenaltyContact<'_> {
+impl<'a> PenaltyContact<'a> {
+    /// The colliders of a scene as penalty contact at `time` (inactive unless the
+    /// scene's contact is the penalty one), with [`stiffness`].
+    pub(crate) fn new(
+        params: &SphParams,
+        model: &Model,
+        spacing: f64,
+        colliders: &'a [Collider],
+        kin: &'a [Kinematic],
+        time: f64,
+    ) -> Self {
+        Self {
+            colliders,
+            kin,
+            time,
+            stiffness: stiffness(params, model, spacing),
+            active: params.contact == Contact::Penalty,
+        }
+    }
+
     /// The terms of the particles at `x` that penetrate a collider (empty unless
     /// `active`).
     pub(crate) fn terms(&self, x: &[Vec3<f64>]) -> Vec<PenaltyTerm> {

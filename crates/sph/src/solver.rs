@@ -22,7 +22,7 @@ use crate::kugelstadt2021_hourglass::pair_weights;
 use crate::neighbours::{closest_distances, NeighbourLists, NeighbourRule};
 pub use crate::params::{Integrator, SphParams, Support};
 use crate::particles::ParticleSet;
-use crate::penalty::{self, PenaltyContact, PenaltyTerm};
+use crate::penalty::{PenaltyContact, PenaltyTerm};
 
 pub mod checkpoint;
 
@@ -564,13 +564,14 @@ impl SphSolver {
 
     /// The colliders as penalty contact at the end of the step being taken.
     fn penalty(&self) -> PenaltyContact<'_> {
-        PenaltyContact {
-            colliders: &self.colliders,
-            kin: &self.kin,
-            time: self.time_next,
-            stiffness: penalty::stiffness(&self.params, &self.model, self.spacing),
-            active: self.params.contact == Contact::Penalty,
-        }
+        PenaltyContact::new(
+            &self.params,
+            &self.model,
+            self.spacing,
+            &self.colliders,
+            &self.kin,
+            self.time_next,
+        )
     }
 
     /// One implicit step of `dt`: the integrator's prediction, the minimisation of the
@@ -604,13 +605,14 @@ impl SphSolver {
             &self.v,
             &self.a,
         );
-        let contact = PenaltyContact {
-            colliders: &self.colliders,
-            kin: &self.kin,
-            time: self.time_next,
-            stiffness: penalty::stiffness(&self.params, &self.model, self.spacing),
-            active: self.params.contact == Contact::Penalty,
-        };
+        let contact = PenaltyContact::new(
+            &self.params,
+            &self.model,
+            self.spacing,
+            &self.colliders,
+            &self.kin,
+            self.time_next,
+        );
         let mut problem = Problem {
             model: &self.model,
             newton: &self.params.newton,
