@@ -416,10 +416,7 @@ impl Model {
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, s)| {
-                let mut si = p[i] * vol[i];
-                if let Some(pl) = plastic {
-                    si *= pl.fp_inv[i].transpose();
-                }
+                let si = stress_term(p[i], vol[i], plastic, i);
                 *s = si;
             });
         let s = &fields.s;
@@ -457,10 +454,7 @@ impl Model {
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, (s, sx))| {
-                let mut si = p[i] * vol[i];
-                if let Some(pl) = plastic {
-                    si *= pl.fp_inv[i].transpose();
-                }
+                let si = stress_term(p[i], vol[i], plastic, i);
                 *s = si + f[i] * hm.m2[i] - a[i];
                 *sx = f[i] * hm.m1[i] - *sx;
             });
@@ -526,10 +520,7 @@ impl Model {
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(i, ((s, u), own))| {
-                let mut si = p[i] * vol[i];
-                if let Some(pl) = plastic {
-                    si *= pl.fp_inv[i].transpose();
-                }
+                let si = stress_term(p[i], vol[i], plastic, i);
                 *s = si;
                 let (kb, mz, c) = (&cg.kb[i], &cg.mz[i], scale[i]);
                 // Four-lane columns of S_i and of G_i = [F_i H_i].
@@ -648,5 +639,16 @@ impl Model {
             e += 0.5 * self.hg[q] * eps.norm_squared();
         }
         e
+    }
+}
+
+/// The elastic stress term of particle `i`, V_i P_i Fp_i⁻ᵀ (N m): what the corrected
+/// gradients contract into forces.
+#[inline(always)]
+fn stress_term(p: Mat3<f64>, vol: f64, plastic: Option<&Plastic>, i: usize) -> Mat3<f64> {
+    let si = p * vol;
+    match plastic {
+        Some(pl) => si * pl.fp_inv[i].transpose(),
+        None => si,
     }
 }
